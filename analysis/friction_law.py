@@ -44,7 +44,7 @@ def load_points(paths):
         if ramp is not None:
             for k in range(len(ramp["t"])):
                 pts.append((mixture(attrs), "ramp", ramp["theta"][k], ramp["I_D"][k],
-                            ramp["I_D_err"][k], ramp["mu"][k], ramp["mu_err"][k]))
+                            ramp["I_D_err"][k], ramp["mu_star"][k], ramp["mu_star_err"][k]))
             continue
         try:
             run = h5schema.read_run(path)

@@ -16,7 +16,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 import numpy as np  # noqa: E402
 
 from analysis.friction_law import mixture  # noqa: E402
-from lib import aggregate, h5schema, rheology, stats  # noqa: E402
+from lib import aggregate, h5schema, rheology, stats, summary  # noqa: E402
 
 
 def ramp_value_at(theta, v, v_err, theta_s):
@@ -55,10 +55,11 @@ def compare(ramp_path, steady_paths, dtheta=0.5):
         sel = np.abs(pts["theta"] - a["theta"]) <= dtheta
         if not sel.any():
             continue
-        fp = rheology.flow_point(run.profiles, a["Dr"])
-        row = dict(theta=a["theta"], n_windows=int(sel.sum()), steady_I_D=fp.I_D,
-                   steady_I_D_err=fp.I_D_err, steady_mu=fp.mu, steady_mu_err=fp.mu_err)
-        for q in ("I_D", "mu"):
+        fs = summary.of(run)
+        row = dict(theta=a["theta"], n_windows=int(sel.sum()), steady_I_D=fs["I_D"],
+                   steady_I_D_err=fs["I_D_err"], steady_mu_star=fs["mu_star"],
+                   steady_mu_star_err=fs["mu_star_err"])
+        for q in ("I_D", "mu_star"):
             row[f"ramp_{q}"], row[f"ramp_{q}_err"] = ramp_value_at(
                 pts["theta"][sel], pts[q][sel], pts[q + "_err"][sel], a["theta"])
             row[f"z_{q}"] = (row[f"ramp_{q}"] - row[f"steady_{q}"]) / np.hypot(
@@ -80,11 +81,11 @@ def main(argv=None):
              "| theta | windows | ramp <I_D> | steady <I_D> | z | ramp <mu*> | steady <mu*> | z | verdict |",
              "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        ok = abs(r["z_I_D"]) < 2 and abs(r["z_mu"]) < 2
+        ok = abs(r["z_I_D"]) < 2 and abs(r["z_mu_star"]) < 2
         lines.append(f"| {r['theta']:g} | {r['n_windows']} | {r['ramp_I_D']:.4f} ± "
                      f"{r['ramp_I_D_err']:.4f} | {r['steady_I_D']:.4f} ± {r['steady_I_D_err']:.4f} "
-                     f"| {r['z_I_D']:+.1f} | {r['ramp_mu']:.4f} ± {r['ramp_mu_err']:.4f} | "
-                     f"{r['steady_mu']:.4f} ± {r['steady_mu_err']:.4f} | {r['z_mu']:+.1f} | "
+                     f"| {r['z_I_D']:+.1f} | {r['ramp_mu_star']:.4f} ± {r['ramp_mu_star_err']:.4f} | "
+                     f"{r['steady_mu_star']:.4f} ± {r['steady_mu_star_err']:.4f} | {r['z_mu_star']:+.1f} | "
                      f"{'quasi-steady' if ok else 'TOO FAST or not converged'} |")
     text = "\n".join(lines) + "\n"
     print(text)

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from . import rheology, stats
+from . import summary
 
 __all__ = ["COLUMNS", "summarise", "write_csv", "read_csv", "why_unusable"]
 
@@ -25,7 +25,15 @@ COLUMNS = {
     "D_central": "1", "D_central_err": "1", "vx_mean": "sqrt(g d_s)", "vx_mean_err": "sqrt(g d_s)",
     "tau_vx": "t0", "err_factor": "1", "N_s": "1", "N_l": "1", "overlap_max_avg": "d_s", "wall_time": "s",
     "particle_steps_per_s": "1/s",
+    "vx_surface": "sqrt(g d_s)", "vx_surface_err": "sqrt(g d_s)", "vx_slip": "sqrt(g d_s)",
+    "vx_slip_err": "sqrt(g d_s)", "y_large": "d_s", "y_large_err": "d_s",
 }
+
+#: the columns taken from the flow summary (lib.summary, names and units of h5schema.SUMMARY)
+FLOW_COLUMNS = ("n_samples", "H_measured", "nu_bulk", "nu_bulk_err", "I_D", "I_D_err", "mu_star",
+                "mu_star_err", "I", "I_err", "D_central", "D_central_err", "vx_mean", "vx_mean_err",
+                "tau_vx", "err_factor", "vx_surface", "vx_surface_err", "vx_slip", "vx_slip_err",
+                "y_large", "y_large_err")
 
 
 def why_unusable(attrs, has_profiles=True):
@@ -46,28 +54,11 @@ def summarise(run, name=""):
     row = {"name": name}
     for c in PARAM_COLUMNS:
         row[c] = a.get(c, math.nan)
-    for c in ("status", "steady", "vx_drift", "t_steady", "t_avg_from", "t_reached", "H_measured", "N_s",
+    for c in ("status", "steady", "vx_drift", "t_steady", "t_avg_from", "t_reached", "N_s",
               "N_l", "overlap_max_avg", "wall_time", "particle_steps_per_s"):
         row[c] = a.get(c, math.nan)
-    # <v_x> over the profiles' window, its block error widened like theirs (lib.profiles)
-    pr, ts = run.profiles, run.timeseries
-    t = np.asarray(ts["t"])
-    t_from = pr.t_first if pr is not None else a.get("t_avg_from", a["tEnd"] - a["tAvg"])
-    w = np.asarray(ts["vx_mean"])[t >= t_from - 1e-9]
-    factor = pr.err_factor if pr is not None else 1.0
-    row.update(vx_mean=math.nan, vx_mean_err=math.nan, err_factor=factor,
-               tau_vx=pr.tau_vx if pr is not None else math.nan)
-    if len(w) >= 2 * a["nBlocks"]:
-        row.update(vx_mean=float(w.mean()), vx_mean_err=factor * float(stats.block_error(
-            [w[s].mean() for s in stats.block_slices(len(w), a["nBlocks"])])))
-    nan = dict.fromkeys(("nu_bulk", "nu_bulk_err", "I_D", "I_D_err", "mu_star", "mu_star_err",
-                         "I", "I_err", "D_central", "D_central_err"), math.nan)
-    row.update(nan, n_samples=0)
-    if pr is not None:
-        fp = rheology.flow_point(pr, a["Dr"])
-        row.update(n_samples=pr.n_samples, nu_bulk=fp.nu_bulk, nu_bulk_err=fp.nu_bulk_err,
-                   I_D=fp.I_D, I_D_err=fp.I_D_err, mu_star=fp.mu, mu_star_err=fp.mu_err,
-                   I=fp.I, I_err=fp.I_err, D_central=fp.D, D_central_err=fp.D_err)
+    fs = summary.of(run)
+    row.update({c: fs[c] for c in FLOW_COLUMNS})
     return row
 
 

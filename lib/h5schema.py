@@ -5,6 +5,12 @@ the derived values listed in :data:`DERIVED`, ``status`` ('complete' or 'failed:
 ``steady`` ('steady', 'not steady', 'stopped' for a stationary static pile, or 'unknown'),
 ``schema_version``.
 
+Schema 2 (this writer) adds two groups to schema 1 (still read): ``/summary``, the flow
+summary (lib.summary) stored once as scalar datasets with the error model as an attribute,
+and ``/final``, the final configuration as arrays (grains, velocities, spins, bed, cell
+height), from which ``init=`` and ramps start without any YADE scene file. Arrays are stored
+gzip-compressed (lossless), so a committed result is a few hundred kB.
+
 Datasets (n = bins, T = time-series samples), each with a ``units`` attribute:
 """
 from __future__ import annotations
@@ -19,12 +25,15 @@ import numpy as np
 
 from .params import SPEC
 from .profiles import Profiles, widen_errors
+from .scene import Bed, Grains, Start
 
-__all__ = ["SCHEMA_VERSION", "DATASETS", "DERIVED", "TIMESERIES", "Run", "write_run", "read_run",
+__all__ = ["SCHEMA_VERSION", "READABLE_VERSIONS", "SUMMARY", "FINAL", "DATASETS", "DERIVED", "TIMESERIES", "Run", "write_run", "read_run",
            "write_table", "read_table", "result_stem", "final_scene", "checkpoint_sidecar",
-           "RAMP_DATASETS", "write_ramp", "read_ramp"]
+           "RAMP_DATASETS", "write_ramp", "read_ramp", "read_final"]
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+#: versions :func:`read_run` reads (1: no /summary, no /final)
+READABLE_VERSIONS = (1, 2)
 
 #: path -> (shape in symbols, unit, meaning)
 DATASETS = {
@@ -46,7 +55,7 @@ DATASETS = {
     "profiles/blocks/nu_l": ("B,n", "1", "nu_l per block"),
     "profiles/blocks/vx": ("B,n", "sqrt(g d_s)", "vx per block"),
     "profiles/blocks/sigma": ("B,n,2,2", "rho g d_s", "sigma per block"),
-    "timeseries/t": ("T", "sqrt(d_s/g)", "time of the sample"),
+    "timeseries/t": ("T", "t0", "time of the sample"),
     "timeseries/vx_mean": ("T", "sqrt(g d_s)", "mass-weighted mean velocity of all grains along x"),
     "timeseries/ekin": ("T", "rho g d_s^3", "kinetic energy (translation + rotation) of all grains"),
     "timeseries/n_contacts": ("T", "1", "number of contacts (grain-grain and grain-bed)"),
@@ -58,18 +67,63 @@ DATASETS = {
 
 #: datasets of a theta-ramp result (yade_scripts/ramp.py): one entry per window (W windows)
 RAMP_DATASETS = {
-    "ramp/t": ("W", "sqrt(d_s/g)", "middle of the window"),
+    "ramp/t": ("W", "t0", "middle of the window"),
     "ramp/theta": ("W", "deg", "mean slope angle over the window"),
     "ramp/I_D": ("W", "1", "<I_D> over 5 <= y <= H-5 (eq. 6)"),
     "ramp/I_D_err": ("W", "1", "its standard error (blocks within the window)"),
-    "ramp/mu": ("W", "1", "<mu*> = <tau/P> over the same bins"),
-    "ramp/mu_err": ("W", "1", "its standard error"),
+    "ramp/mu_star": ("W", "1", "<mu*> = <tau/P> over the same bins"),
+    "ramp/mu_star_err": ("W", "1", "its standard error"),
     "ramp/I": ("W", "1", "<I> with d = d_s (eq. 1)"),
-    "ramp/D": ("W", "1", "<D> over the same bins (eq. 4)"),
-    "ramp/H": ("W", "d_s", "measured flow height"),
+    "ramp/D_central": ("W", "1", "<D> over the same bins (eq. 4)"),
+    "ramp/H_measured": ("W", "d_s", "measured flow height"),
     "ramp/nu_bulk": ("W", "1", "bulk solid fraction"),
     "ramp/vx_mean": ("W", "sqrt(g d_s)", "mean v_x of all grains over the window"),
 }
+
+#: the flow summary (lib.summary.flow_summary): name -> (unit, meaning); scalars in /summary
+SUMMARY = {
+    "t_from": ("t0", "start of the averaging window"),
+    "t_to": ("t0", "end of the averaging window"),
+    "n_samples": ("1", "samples averaged"),
+    "H_measured": ("d_s", "flow height from the averaged nu profile (lib.rheology.flow_height)"),
+    "n_central": ("1", "bins of the central part 5 <= y <= H_measured - 5 (lib.rheology.central_part)"),
+    "nu_bulk": ("1", "mean nu over the central part"),
+    "nu_bulk_err": ("1", "its standard error"),
+    "I_D": ("1", "<I_D> over the central part (eq. 6)"),
+    "I_D_err": ("1", "its standard error"),
+    "I": ("1", "<I> with d = d_s over the central part (eq. 1)"),
+    "I_err": ("1", "its standard error"),
+    "mu_star": ("1", "<mu*> = <tau/P> over the central part"),
+    "mu_star_err": ("1", "its standard error"),
+    "D_central": ("1", "<D> over the central part (eq. 4)"),
+    "D_central_err": ("1", "its standard error"),
+    "vx_mean": ("sqrt(g d_s)", "mass-weighted mean v_x of all grains over the window"),
+    "vx_mean_err": ("sqrt(g d_s)", "its standard error"),
+    "vx_surface": ("sqrt(g d_s)", "v_x of the highest bin with nu >= nu_bulk/2 (free surface)"),
+    "vx_surface_err": ("sqrt(g d_s)", "its standard error"),
+    "vx_slip": ("sqrt(g d_s)", "v_x of the lowest bin, 0 <= y < binWidth (basal slip)"),
+    "vx_slip_err": ("sqrt(g d_s)", "its standard error"),
+    "y_large": ("d_s", "mass centre height of the large grains over the window (NaN if none)"),
+    "y_large_err": ("d_s", "its standard error"),
+    "err_factor": ("1", "correlation widening factor of the block errors (lib.stats.error_factor)"),
+    "tau_vx": ("t0", "correlation time of the mean-velocity record over the window"),
+}
+
+#: the final configuration (schema 2): path -> (shape, unit, meaning); N grains, n_bed bed disks
+FINAL = {
+    "final/pos": ("N,2", "d_s", "grain centres (x, y) at the end of the run"),
+    "final/d": ("N", "d_s", "grain diameters"),
+    "final/large": ("N", "1", "1 for a large grain, 0 for a small one"),
+    "final/vel": ("N,2", "sqrt(g d_s)", "grain velocities (v_x, v_y)"),
+    "final/omega": ("N", "1/t0", "grain angular velocities about z"),
+    "final/bed_x": ("n_bed", "d_s", "bed disk centres along x (on y = -1/2), sorted"),
+    "final/bed_d": ("n_bed", "d_s", "bed disk diameters (summing to L)"),
+    "final/ly": ("", "d_s", "height of the periodic cell"),
+}
+
+#: ramp datasets renamed since schema 1 (one name per quantity): new path -> old path
+_RAMP_RENAMED = {"ramp/mu_star": "ramp/mu", "ramp/mu_star_err": "ramp/mu_err",
+                 "ramp/D_central": "ramp/D", "ramp/H_measured": "ramp/H"}
 
 TIMESERIES = tuple(k.split("/")[1] for k in DATASETS if k.startswith("timeseries/"))
 _PROFILE_FIELDS = tuple(f.name for f in dataclasses.fields(Profiles)
@@ -77,12 +131,12 @@ _PROFILE_FIELDS = tuple(f.name for f in dataclasses.fields(Profiles)
 
 #: derived root attributes: name -> (unit, meaning)
 DERIVED = {
-    "dt": ("sqrt(d_s/g)", "time step"),
-    "t_steady": ("sqrt(d_s/g)", "start of the steady state found by lib.steady (detectSteady=1), else NaN"),
-    "t_avg_from": ("sqrt(d_s/g)", "start of the averaging window of the profiles"),
+    "dt": ("t0", "time step"),
+    "t_steady": ("t0", "start of the steady state found by lib.steady (detectSteady=1), else NaN"),
+    "t_avg_from": ("t0", "start of the averaging window of the profiles"),
     "precision_reached": ("", "1 if the run stopped because <I_D> reached `precision` (detectSteady=1)"),
     "vx_drift": ("", "relative change of mean v_x between the halves of the averaging window"),
-    "t_c": ("sqrt(d_s/g)", "small-small contact duration (continuous time, calibrated cn)"),
+    "t_c": ("t0", "small-small contact duration (continuous time, calibrated cn)"),
     "kn_contact": ("rho g d_s", "contact normal stiffness"),
     "ks_contact": ("rho g d_s", "contact tangential stiffness"),
     "cn": ("rho sqrt(g) d_s^1.5", "calibrated normal damping of every contact"),
@@ -97,7 +151,7 @@ DERIVED = {
     "overlap_mean": ("d_s", "mean over samples of the mean contact overlap"),
     "overlap_max_avg": ("d_s", "largest overlap seen in the averaging window"),
     "rigid_limit": ("", "'ok', or 'exceeded: ...' when the mean overlap passed overlapWarn while averaging"),
-    "t_reached": ("sqrt(d_s/g)", "simulated time reached"),
+    "t_reached": ("t0", "simulated time reached"),
     "steps": ("1", "time steps done"),
     "wall_time": ("s", "wall-clock time of the run (all sessions if resumed)"),
     "particle_steps_per_s": ("1/s", "grains times steps per wall second"),
@@ -110,11 +164,14 @@ DERIVED = {
 @dataclasses.dataclass
 class Run:
     """One run: ``attrs`` (parameters, derived values, status), ``profiles`` (or None when no
-    sample was averaged), ``timeseries`` (dict of TIMESERIES name -> (T,) array)."""
+    sample was averaged), ``timeseries`` (dict of TIMESERIES name -> (T,) array), ``summary`` (the flow summary, or
+    None) and ``final`` (a lib.scene.Start of the final configuration, or None)."""
 
     attrs: dict
     profiles: Profiles | None
     timeseries: dict
+    summary: dict | None = None     # SUMMARY name -> value (lib.summary), None in schema 1
+    final: Start | None = None      # the final configuration, None in schema 1 or if failed
 
 
 @contextlib.contextmanager
@@ -204,10 +261,41 @@ def write_run(path, run: Run, overwrite=False):
             g.attrs["n_samples"] = pr.n_samples
             g.attrs["t_first"] = pr.t_first
             g.attrs["t_last"] = pr.t_last
+        if run.summary is not None:
+            missing = sorted(set(SUMMARY) - set(run.summary))
+            if missing:
+                raise ValueError(f"summary lacks {missing}")
+            g = f.create_group("summary")
+            g.attrs["error_model"] = str(run.summary.get("error_model", ""))
+            for name, (unit, meaning) in SUMMARY.items():
+                ds = g.create_dataset(name, data=float(run.summary[name]))
+                ds.attrs["units"], ds.attrs["meaning"] = unit, meaning
+        if run.final is not None:
+            _write_final(f, run.final)
+
+
+def _write_final(f, start: Start):
+    gr = start.grains
+    arrays = {"final/pos": gr.pos, "final/d": gr.d, "final/large": np.asarray(gr.large, np.int8),
+              "final/vel": start.vel, "final/omega": start.omega, "final/bed_x": start.bed.x,
+              "final/bed_d": start.bed.d, "final/ly": float(start.ly)}
+    n, n_bed = len(gr.d), len(start.bed.d)
+    for key, (shape, unit, meaning) in FINAL.items():
+        a = np.asarray(arrays[key])
+        want = tuple({"N": n, "n_bed": n_bed}.get(s) or int(s) for s in shape.split(",") if s)
+        if a.shape != want:
+            raise ValueError(f"{key} has shape {a.shape}, schema says {want}")
+        ds = f.create_dataset(key, data=a, **_packed(a))
+        ds.attrs["units"], ds.attrs["meaning"] = unit, meaning
+
+
+def _packed(a):
+    """Lossless compression for arrays worth it (h5py's gzip with byte shuffling)."""
+    return dict(compression="gzip", compression_opts=6, shuffle=True) if np.size(a) > 64 else {}
 
 
 def _dataset(f, path, a):
-    ds = f.create_dataset(path, data=a)
+    ds = f.create_dataset(path, data=a, **_packed(a))
     ds.attrs["units"] = DATASETS[path][1]
     ds.attrs["meaning"] = DATASETS[path][2]
 
@@ -217,10 +305,16 @@ def read_run(path) -> Run:
     correlation (lib.profiles.widen_errors: ``profiles.err_factor``, ``profiles.tau_vx``)."""
     with h5py.File(path, "r") as f:
         version = int(f.attrs.get("schema_version", -1))
-        if version != SCHEMA_VERSION:
-            raise ValueError(f"{path}: schema_version {version}, this reader knows {SCHEMA_VERSION}")
+        if version not in READABLE_VERSIONS:
+            raise ValueError(f"{path}: schema_version {version}, this reader knows "
+                             f"{READABLE_VERSIONS}")
         attrs = {k: _plain(v) for k, v in f.attrs.items()}
         ts = {name: f[f"timeseries/{name}"][()] for name in TIMESERIES}
+        summary = None
+        if "summary" in f:
+            summary = {name: _plain(f["summary"][name][()]) for name in SUMMARY}
+            summary["error_model"] = _plain(f["summary"].attrs.get("error_model", ""))
+        final = _read_final(f) if "final" in f else None
         profiles = None
         if "profiles" in f:
             g = f["profiles"]
@@ -231,7 +325,20 @@ def read_run(path) -> Run:
                       t_last=float(g.attrs["t_last"]))
             # stored errors are plain block errors; what is read carries the correlation factor
             profiles = widen_errors(Profiles(**kw), ts["t"], ts["vx_mean"])
-    return Run(attrs=attrs, profiles=profiles, timeseries=ts)
+    return Run(attrs=attrs, profiles=profiles, timeseries=ts, summary=summary, final=final)
+
+
+def _read_final(f) -> Start:
+    a = {key.split("/")[1]: f[key][()] for key in FINAL}
+    return Start(grains=Grains(d=a["d"], large=a["large"].astype(bool), pos=a["pos"]),
+                 vel=a["vel"], omega=a["omega"], bed=Bed(x=a["bed_x"], d=a["bed_d"]),
+                 ly=float(a["ly"]))
+
+
+def read_final(path) -> Start | None:
+    """The final configuration stored in a chute result (schema 2), or None if it has none."""
+    with h5py.File(path, "r") as f:
+        return _read_final(f) if "final" in f else None
 
 
 def write_ramp(path, attrs, points, overwrite=False):
@@ -258,7 +365,8 @@ def read_ramp(path):
         if f.attrs.get("kind") != "theta ramp":
             raise ValueError(f"{path} is not a theta-ramp result")
         attrs = {k: _plain(v) for k, v in f.attrs.items()}
-        return attrs, {k.split("/")[1]: f[k][()] for k in RAMP_DATASETS}
+        stored = {k: (k if k in f else _RAMP_RENAMED.get(k, k)) for k in RAMP_DATASETS}
+        return attrs, {k.split("/")[1]: f[stored[k]][()] for k in RAMP_DATASETS}
 
 
 def write_table(path, rows, units, overwrite=True):
@@ -300,5 +408,8 @@ def _plain(v):
 
 
 __doc__ += "\n".join(f"    /{k}  ({s}) [{u}]  {m}" for k, (s, u, m) in DATASETS.items())
+__doc__ += "\n\nSchema 2 adds the flow summary (scalars) and the final configuration:\n"
+__doc__ += "\n".join(f"    /summary/{k}  [{u}]  {m}" for k, (u, m) in SUMMARY.items())
+__doc__ += "\n" + "\n".join(f"    /{k}  ({s}) [{u}]  {m}" for k, (s, u, m) in FINAL.items())
 __doc__ += "\n\nA theta-ramp file (root attribute kind = 'theta ramp') holds instead:\n"
 __doc__ += "\n".join(f"    /{k}  ({s}) [{u}]  {m}" for k, (s, u, m) in RAMP_DATASETS.items())

@@ -163,7 +163,7 @@ def test_ramp_vs_steady_flags_a_lagging_ramp(tmp_path):
     def ramp(path, lag):
         pts = {k.split("/")[1]: np.zeros(len(theta)) for k in h5schema.RAMP_DATASETS}
         pts.update(theta=theta, I_D=i_d - lag, I_D_err=np.full(11, 0.004),
-                   mu=np.tan(np.radians(theta)), mu_err=np.full(11, 0.01))
+                   mu_star=np.tan(np.radians(theta)), mu_star_err=np.full(11, 0.01))
         attrs = dict(params.validate(params.defaults({"Sr": 0})), status="complete", ramp_rate=0.01)
         h5schema.write_ramp(path, attrs, pts)
 
@@ -171,7 +171,7 @@ def test_ramp_vs_steady_flags_a_lagging_ramp(tmp_path):
     ramp(tmp_path / "fast.h5", 0.03)            # the flow lags behind the slope
     _, rows = ramp_vs_steady.compare(str(tmp_path / "slow.h5"), steady)
     assert [r["theta"] for r in rows] == [17, 21]
-    assert all(abs(r["z_I_D"]) < 2 and abs(r["z_mu"]) < 2 for r in rows)
+    assert all(abs(r["z_I_D"]) < 2 and abs(r["z_mu_star"]) < 2 for r in rows)
     _, rows = ramp_vs_steady.compare(str(tmp_path / "fast.h5"), steady)
     assert all(r["z_I_D"] < -2 for r in rows)
 

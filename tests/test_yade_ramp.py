@@ -27,7 +27,7 @@ def test_ramp_gives_one_point_per_window(source, tmp_path):
     np.testing.assert_allclose(pts["theta"], [21.25, 21.75], atol=1e-3)
     assert np.all(np.diff(pts["t"]) == pytest.approx(5.0, abs=1e-3))
     assert np.all(np.isfinite(pts["I_D"])) and np.all(pts["I_D_err"] > 0)
-    assert np.all(np.abs(pts["mu"] - np.tan(np.radians(pts["theta"]))) < 0.15)
+    assert np.all(np.abs(pts["mu_star"] - np.tan(np.radians(pts["theta"]))) < 0.15)
 
 
 @pytest.mark.parametrize("args, words", [

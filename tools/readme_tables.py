@@ -18,6 +18,10 @@ def tables():
     rows = [params.markdown_table(), "",
             "| dataset | shape | unit | meaning |", "|---|---|---|---|"]
     rows += [f"| `/{k}` | {s} | {u} | {m} |" for k, (s, u, m) in h5schema.DATASETS.items()]
+    rows += ["", "Schema 2: the flow summary (`/summary`, scalar datasets, lib.summary) and the final "
+             "configuration (`/final`):", "", "| dataset | shape | unit | meaning |", "|---|---|---|---|"]
+    rows += [f"| `/summary/{k}` | 1 | {u} | {m} |" for k, (u, m) in h5schema.SUMMARY.items()]
+    rows += [f"| `/{k}` | {s or 1} | {u} | {m} |" for k, (s, u, m) in h5schema.FINAL.items()]
     rows += ["", "| root attribute | unit | meaning |", "|---|---|---|"]
     rows += [f"| `{k}` | {u} | {m} |" for k, (u, m) in h5schema.DERIVED.items()]
     rows += ["", "θ-ramp parameters (`yade_scripts/ramp.py`):", "",

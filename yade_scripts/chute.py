@@ -28,7 +28,7 @@ import numpy as np  # noqa: E402
 from yade import O, PyRunner, utils  # noqa: E402
 from yade.config import version as yade_version  # noqa: E402
 
-from lib import batch, contact, h5schema, monitor, params, rheology, scene  # noqa: E402
+from lib import batch, contact, h5schema, monitor, params, rheology, scene, summary  # noqa: E402
 from lib.runcontrol import hold_lock, stop_on_signal  # noqa: E402
 from lib import steady as steady_state  # noqa: E402
 from lib.profiles import ProfileAccumulator, widen_errors  # noqa: E402
@@ -222,7 +222,10 @@ class Chute:
             rigid_limit=("ok" if not self.overlap_warned else
                          f"exceeded: mean overlap > overlapWarn={p['overlapWarn']:g} while averaging"),
             yade_version=str(yade_version), git_commit=git_commit())
-        return h5schema.Run(attrs=attrs, profiles=profiles, timeseries=ts)
+        run = h5schema.Run(attrs=attrs, profiles=profiles, timeseries=ts,
+                           final=state.read_start() if status == "complete" else None)
+        run.summary = dict(summary.flow_summary(run), error_model=summary.ERROR_MODEL)
+        return run
 
 
 class Checkpoint:
@@ -342,10 +345,13 @@ def main(argv):
         if ckpt.exists() and not (p["resume"] or p["overwrite"]):
             raise params.ParamError(f"a checkpoint of this run exists ({ckpt.scene}); pass resume=1 "
                                     f"to continue it or overwrite=1 to start again")
+        start = None
         if p["init"] and not p["resume"]:
             params.check_init(p, h5schema.read_run(p["init"]).attrs)
-            if not os.path.exists(h5schema.final_scene(p["init"])):
-                raise params.ParamError(f"init={p['init']}: its final scene "
+            start = h5schema.read_final(p["init"])      # schema 2: the arrays in the result
+            if start is None and not os.path.exists(h5schema.final_scene(p["init"])):
+                raise params.ParamError(f"init={p['init']}: it holds no final configuration "
+                                        f"(schema 1) and its final scene "
                                         f"{h5schema.final_scene(p['init'])} is missing")
         cal = contact.calibrate(p["e"], p["kn"], p["ktkn"], p["dtFrac"], p["Dr"])
     except (params.ParamError, ValueError, OSError) as err:
@@ -371,10 +377,10 @@ def main(argv):
             setattr(chute, k, info.get(k, getattr(chute, k)))
         print(f"resumed from {ckpt.scene} at t={O.time:.5g}", flush=True)
     else:
-        start = None
         if p["init"]:
-            O.load(h5schema.final_scene(p["init"]))
-            start = state.read_start()
+            if start is None:                       # a schema-1 result: its YADE scene file
+                O.load(h5schema.final_scene(p["init"]))
+                start = state.read_start()
             print(f"chute: starting from the final state of {p['init']} (t restarts at 0)", flush=True)
         cell, meta = build.chute_scene(p, cal, p["verletDist"], [
             PyRunner(command="chute_run.tick()", virtPeriod=p["sampleEvery"], label="sampler")],

@@ -71,8 +71,8 @@ class Ramp:
             fp = rheology.flow_point(pr, self.src["Dr"])
             t_mid = 0.5 * (t_start + O.time)
             for k, v in dict(t=t_mid, theta=0.5 * (self.theta(t_start) + self.theta(O.time)),
-                             I_D=fp.I_D, I_D_err=fp.I_D_err, mu=fp.mu, mu_err=fp.mu_err, I=fp.I,
-                             D=fp.D, H=fp.H, nu_bulk=fp.nu_bulk,
+                             I_D=fp.I_D, I_D_err=fp.I_D_err, mu_star=fp.mu, mu_star_err=fp.mu_err,
+                             I=fp.I, D_central=fp.D, H_measured=fp.H, nu_bulk=fp.nu_bulk,
                              vx_mean=float(np.mean(self.vx))).items():
                 self.points[k].append(v)
         self.acc = ProfileAccumulator(self.edges)
@@ -126,7 +126,7 @@ def main(argv):
         ramp.close_window(t_start)
         pts = ramp.points
         print(f"window {k + 1}/{n_windows}: theta={pts['theta'][-1]:.3f} I_D={pts['I_D'][-1]:.4g} "
-              f"+- {pts['I_D_err'][-1]:.2g} mu*={pts['mu'][-1]:.4g} vx_mean={pts['vx_mean'][-1]:.4g} "
+              f"+- {pts['I_D_err'][-1]:.2g} mu*={pts['mu_star'][-1]:.4g} vx_mean={pts['vx_mean'][-1]:.4g} "
               f"wall {time.time() - wall0:.0f}s", flush=True)
     status = "complete" if ramp.failure is None else f"failed: {ramp.failure}"
     n_done = len(ramp.points["t"])

@@ -1,0 +1,71 @@
+"""Schema 2 result files: the flow summary and the final configuration round-trip, schema-1
+files still read, and the summary is lib.summary's rule applied to the stored profiles."""
+import h5py
+import numpy as np
+import pytest
+
+from lib import h5schema, scene, summary
+from tests.test_analysis import B, PHI, bagnold_run
+
+
+def _start(rng, n=40, n_bed=50):
+    gr = scene.Grains(d=rng.uniform(0.8, 1.2, n), large=rng.random(n) < 0.3,
+                      pos=rng.uniform(0, 30, (n, 2)))
+    return scene.Start(grains=gr, vel=rng.normal(size=(n, 2)), omega=rng.normal(size=n),
+                       bed=scene.Bed(x=np.sort(rng.uniform(0, 50, n_bed)), d=np.ones(n_bed)),
+                       ly=71.5)
+
+
+def test_summary_and_final_round_trip_exactly(tmp_path):
+    run, _ = bagnold_run(20)
+    rng = np.random.default_rng(3)
+    run.final = _start(rng)
+    run.summary = dict(summary.flow_summary(run), error_model=summary.ERROR_MODEL)
+    h5schema.write_run(tmp_path / "r.h5", run)
+    back = h5schema.read_run(tmp_path / "r.h5")
+    assert set(back.summary) == set(h5schema.SUMMARY) | {"error_model"}
+    for k in h5schema.SUMMARY:
+        assert back.summary[k] == pytest.approx(run.summary[k], nan_ok=True)
+    assert back.summary["error_model"] == summary.ERROR_MODEL
+    f = back.final
+    assert np.array_equal(f.grains.pos, run.final.grains.pos)       # bit for bit: init= needs it
+    assert np.array_equal(f.grains.large, run.final.grains.large) and f.grains.large.dtype == bool
+    assert np.array_equal(f.vel, run.final.vel) and np.array_equal(f.omega, run.final.omega)
+    assert np.array_equal(f.bed.x, run.final.bed.x) and f.ly == 71.5
+    assert h5schema.read_final(tmp_path / "r.h5").grains.d.tolist() == run.final.grains.d.tolist()
+    with h5py.File(tmp_path / "r.h5") as h:
+        assert h.attrs["schema_version"] == 2
+        assert h["final/pos"].compression == "gzip"
+
+
+def test_stored_summary_is_what_readers_get_and_matches_the_rule(tmp_path):
+    run, _ = bagnold_run(22)
+    run.summary = dict(summary.flow_summary(run), error_model=summary.ERROR_MODEL)
+    h5schema.write_run(tmp_path / "r.h5", run)
+    back = h5schema.read_run(tmp_path / "r.h5")
+    fresh = summary.flow_summary(back)
+    assert summary.of(back)["I_D"] == back.summary["I_D"]
+    for k in ("I_D", "I_D_err", "mu_star", "vx_mean", "vx_slip", "vx_surface"):
+        assert fresh[k] == pytest.approx(back.summary[k], rel=1e-12, nan_ok=True)
+        assert fresh[k] == pytest.approx(run.summary[k], rel=1e-12, nan_ok=True)
+    # the Bagnold layer's I_D is its construction's, the slip is its lowest bin's v_x
+    assert back.summary["I_D"] == pytest.approx((np.tan(np.radians(22)) - PHI) / B, rel=0.02)
+    assert back.summary["vx_slip"] == pytest.approx(run.profiles.vx[0])
+
+
+def test_schema_1_files_are_still_read_without_summary_or_final(tmp_path):
+    run, _ = bagnold_run(20)
+    h5schema.write_run(tmp_path / "r.h5", run)
+    with h5py.File(tmp_path / "r.h5", "a") as h:
+        h.attrs["schema_version"] = 1
+    old = h5schema.read_run(tmp_path / "r.h5")
+    assert old.summary is None and old.final is None
+    assert np.isfinite(summary.of(old)["I_D"])          # computed from the profiles instead
+
+
+def test_summary_refuses_a_partial_dict(tmp_path):
+    run, _ = bagnold_run(20)
+    run.summary = {"I_D": 0.1}
+    with pytest.raises(ValueError, match="summary lacks"):
+        h5schema.write_run(tmp_path / "r.h5", run)
+    assert not (tmp_path / "r.h5").exists()
