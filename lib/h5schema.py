@@ -231,7 +231,8 @@ def write_run(path, run: Run, overwrite=False):
             raise ValueError(f"run attributes lack {key!r}")
     with _atomic_h5(path, overwrite) as f:
         for k, v in run.attrs.items():
-            f.attrs[k] = v
+            if k != "schema_version":           # the file is in this writer's schema
+                f.attrs[k] = v
         t_len = None
         for name in TIMESERIES:
             a = np.asarray(run.timeseries[name], float)
@@ -300,9 +301,10 @@ def _dataset(f, path, a):
     ds.attrs["meaning"] = DATASETS[path][2]
 
 
-def read_run(path) -> Run:
+def read_run(path, widen=True) -> Run:
     """Read a file written by :func:`write_run`; profile errors are widened for the flow's
-    correlation (lib.profiles.widen_errors: ``profiles.err_factor``, ``profiles.tau_vx``)."""
+    correlation (lib.profiles.widen_errors: ``profiles.err_factor``, ``profiles.tau_vx``)
+    unless ``widen`` is False (the plain block errors as stored, to write them back)."""
     with h5py.File(path, "r") as f:
         version = int(f.attrs.get("schema_version", -1))
         if version not in READABLE_VERSIONS:
@@ -324,7 +326,9 @@ def read_run(path) -> Run:
             kw.update(n_samples=int(g.attrs["n_samples"]), t_first=float(g.attrs["t_first"]),
                       t_last=float(g.attrs["t_last"]))
             # stored errors are plain block errors; what is read carries the correlation factor
-            profiles = widen_errors(Profiles(**kw), ts["t"], ts["vx_mean"])
+            profiles = Profiles(**kw)
+            if widen:
+                profiles = widen_errors(profiles, ts["t"], ts["vx_mean"])
     return Run(attrs=attrs, profiles=profiles, timeseries=ts, summary=summary, final=final)
 
 

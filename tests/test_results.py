@@ -69,3 +69,66 @@ def test_summary_refuses_a_partial_dict(tmp_path):
     with pytest.raises(ValueError, match="summary lacks"):
         h5schema.write_run(tmp_path / "r.h5", run)
     assert not (tmp_path / "r.h5").exists()
+
+
+def _v1_copy(src, dst):
+    """A schema-1 file of the same run (what chute.py wrote before schema 2)."""
+    import shutil
+    shutil.copyfile(src, dst)
+    with h5py.File(dst, "a") as h:
+        for g in ("summary", "final"):
+            if g in h:
+                del h[g]
+        h.attrs["schema_version"] = 1
+
+
+def test_bring_upgrades_a_schema_1_run_and_never_replaces(tmp_path):
+    from lib import results
+    run, _ = bagnold_run(20)
+    run.final = _start(np.random.default_rng(5))
+    run.summary = dict(summary.flow_summary(run), error_model=summary.ERROR_MODEL)
+    h5schema.write_run(tmp_path / "v2.h5", run)
+    (tmp_path / "src").mkdir()
+    _v1_copy(tmp_path / "v2.h5", tmp_path / "src" / "a.h5")
+    assert results.finished(tmp_path / "src") == [str(tmp_path / "src" / "a.h5")]
+    got = results.bring(str(tmp_path / "src" / "a.h5"), str(tmp_path / "dest"),
+                        lambda src: run.final)
+    back, ref = h5schema.read_run(got), h5schema.read_run(tmp_path / "v2.h5")
+    assert back.attrs["schema_version"] == 2
+    assert np.array_equal(back.final.grains.pos, run.final.grains.pos)
+    for k in h5schema.SUMMARY:                     # errors widened once, as in a chute.py file
+        assert back.summary[k] == pytest.approx(ref.summary[k], rel=1e-12, nan_ok=True)
+    np.testing.assert_allclose(back.profiles.vx_err, ref.profiles.vx_err, rtol=1e-12)
+    assert results.bring(str(tmp_path / "src" / "a.h5"), str(tmp_path / "dest"), None) is None
+    assert results.sizes(tmp_path / "dest") == {"a.h5": (tmp_path / "dest" / "a.h5").stat().st_size}
+
+
+@pytest.mark.yade
+def test_a_result_carries_its_final_state_and_init_needs_no_scene_file(tmp_path):
+    """The /final arrays are the YADE scene's state bit for bit (the schema-1 upgrade path reads
+    the scene with yade_scripts/final_arrays.py), and a run starts from them alone."""
+    from lib import results
+    from tests.conftest import run_yade
+    src = tmp_path / "src.h5"
+    base = ["Sr=0.25", "Dr=2", "H=8", "L=20", "theta=22", "kn=2e4", "detectSteady=0",
+            "tEnd=6", "tAvg=3", "sampleEvery=0.1", "seed=4"]
+    res = run_yade("yade_scripts/chute.py", *base, f"out={src}")
+    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
+    final = h5schema.read_run(src).final
+    assert final is not None and final.grains.large.any() and len(final.bed.d) > 10
+    res = run_yade("yade_scripts/final_arrays.py", str(src), str(tmp_path / "f.npz"))
+    assert res.returncode == 0, res.stderr[-2000:]
+    scene = results.start_from_npz(tmp_path / "f.npz")
+    for a, b in ((final.grains.pos, scene.grains.pos), (final.vel, scene.vel),
+                 (final.omega, scene.omega), (final.bed.x, scene.bed.x), (final.grains.d, scene.grains.d)):
+        assert np.array_equal(a, b)
+    (tmp_path / "src.final.yade.gz").unlink()          # a fresh clone has no scene files
+    nxt = tmp_path / "next.h5"
+    res = run_yade("yade_scripts/chute.py", *base[:-4], "tEnd=1.5", "tAvg=1", "sampleEvery=0.05",
+                   "seed=4", f"init={src}", f"out={nxt}")
+    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
+    run = h5schema.read_run(nxt)
+    before = h5schema.read_run(src).timeseries
+    assert run.attrs["N_l"] == int(final.grains.large.sum())
+    assert run.timeseries["h_flow"][0] == pytest.approx(before["h_flow"][-1], rel=0.01)
+    assert run.timeseries["y_large"][0] == pytest.approx(before["y_large"][-1], rel=0.01)

@@ -1,0 +1,120 @@
+"""Campaign results kept as data: which finished results a folder holds, bringing them into
+the committed results folder (campaigns/results/<campaign>/) in schema 2, and their sizes.
+
+A result is *finished* when its file is a readable chute or theta-ramp result whose status is
+'complete' (steady or not) or 'failed: ...' (a numerically broken run is a measurement too:
+it says where the scene breaks). Interrupted runs have no result file yet, only a checkpoint.
+
+:func:`upgraded` turns a schema-1 run into schema 2: the flow summary computed by
+lib.summary and the final configuration given (from the run's YADE scene, read by
+yade_scripts/final_arrays.py, the only step that needs YADE).
+"""
+from __future__ import annotations
+
+import dataclasses
+import glob
+import os
+import shutil
+
+import h5py
+import numpy as np
+
+from . import h5schema, summary
+from .scene import Bed, Grains, Start
+
+__all__ = ["finished", "kind_of", "upgraded", "start_to_npz", "start_from_npz", "bring",
+           "sizes"]
+
+
+def kind_of(path):
+    """'run', 'ramp', or None (not a result: a summary table, a temporary or unreadable file)."""
+    name = os.path.basename(path)
+    if name.startswith((".tmp", "summary")) or not name.endswith(".h5"):
+        return None
+    try:
+        with h5py.File(path, "r") as f:
+            if f.attrs.get("kind") == "theta ramp":
+                return "ramp"
+            return "run" if "timeseries" in f else None
+    except OSError:
+        return None
+
+
+def finished(directory):
+    """Sorted paths of the finished results (runs and ramps) directly in ``directory`` and in
+    its ``ramps/`` subfolder."""
+    paths = glob.glob(os.path.join(directory, "*.h5")) + glob.glob(
+        os.path.join(directory, "ramps", "*.h5"))
+    out = []
+    for p in sorted(paths):
+        kind = kind_of(p)
+        if kind is None:
+            continue
+        with h5py.File(p, "r") as f:
+            status = f.attrs.get("status", "")
+        status = status.decode() if isinstance(status, bytes) else str(status)
+        if status == "complete" or status.startswith("failed"):
+            out.append(p)
+    return out
+
+
+def upgraded(run: h5schema.Run, final: Start | None) -> h5schema.Run:
+    """``run`` with its flow summary (lib.summary, current error model) and ``final``."""
+    new = dataclasses.replace(run, final=final if final is not None else run.final)
+    new.summary = dict(summary.flow_summary(new), error_model=summary.ERROR_MODEL)
+    return new
+
+
+def start_to_npz(path, start: Start):
+    """Write a lib.scene.Start to ``path`` (.npz), the hand-over from the YADE reader."""
+    np.savez(path, pos=start.grains.pos, d=start.grains.d, large=start.grains.large,
+             vel=start.vel, omega=start.omega, bed_x=start.bed.x, bed_d=start.bed.d,
+             ly=start.ly)
+
+
+def start_from_npz(path) -> Start:
+    with np.load(path) as z:
+        return Start(grains=Grains(d=z["d"], large=z["large"].astype(bool), pos=z["pos"]),
+                     vel=z["vel"], omega=z["omega"], bed=Bed(x=z["bed_x"], d=z["bed_d"]),
+                     ly=float(z["ly"]))
+
+
+def bring(src, dest_dir, final_reader=None):
+    """Put the finished result ``src`` into ``dest_dir`` (same name; ramps into dest_dir/ramps)
+    in schema 2; return the destination path, or None if it is already there.
+
+    A schema-2 file is copied as it is. A schema-1 run gets its summary and, if it is complete,
+    its final configuration from ``final_reader(src)`` (a lib.scene.Start, or None when the
+    scene file is missing). An existing destination is never replaced.
+    """
+    sub = "ramps" if kind_of(src) == "ramp" else ""
+    dest = os.path.join(dest_dir, sub, os.path.basename(src))
+    if os.path.exists(dest):
+        return None
+    os.makedirs(os.path.dirname(dest), exist_ok=True)
+    if sub:
+        shutil.copyfile(src, dest + ".part")
+        os.replace(dest + ".part", dest)
+        return dest
+    run = h5schema.read_run(src)
+    if run.summary is not None and (run.final is not None or run.attrs["status"] != "complete"):
+        shutil.copyfile(src, dest + ".part")
+        os.replace(dest + ".part", dest)
+        return dest
+    final = None
+    if run.attrs["status"] == "complete" and run.final is None and final_reader is not None:
+        final = final_reader(src)
+    raw = h5schema.read_run(src, widen=False)    # the stored errors are what is written back
+    h5schema.write_run(dest, upgraded(raw, final))
+    return dest
+
+
+def sizes(directory):
+    """{relative path: bytes} of the .h5 files under ``directory`` (recursively)."""
+    out = {}
+    for root, _, files in os.walk(directory):
+        for name in files:
+            if name.endswith(".h5"):
+                p = os.path.join(root, name)
+                out[os.path.relpath(p, directory)] = os.path.getsize(p)
+    return dict(sorted(out.items()))
