@@ -4,6 +4,7 @@
 
 DIRs hold chute results and theta-ramp results (.h5). Writes to FIGDIR:
 
+- fig2a.png: the final configurations of several mixtures, disks to scale by species (Figs. 1, 2a);
 - fig2b.png: v_x(y) of each mixture (line, with error band) against the quasi-monodisperse
   flow at the same slope (circles), and D(y) (grey, top axis), one panel per mixture (Fig. 2b);
 - fig3a.png: I_D(y) of each mixture against the quasi-monodisperse I(y) (Fig. 3a), with the
@@ -12,6 +13,7 @@ DIRs hold chute results and theta-ramp results (.h5). Writes to FIGDIR:
 - collapse.png: I_D(y) / I_mono and I(y) / I_mono against D(y) over the central part of
   each mixture at --theta, the quasi-monodisperse I taken at the same pressure
   (lib.rheology.collapse): the paper's claim is I_D / I_mono = 1 whatever D;
+- phi_b.png: phi and b of eq. (7) against D_r, one curve per S_r;
 - paper_table.md: phi, b per mixture and, at --theta, <I_D> and <I> against the
   quasi-monodisperse value, the ratios and the exponent beta of the length d_s D^beta that
   makes the inertial number collapse (paper: beta = 1), how far <mu*> lies from the
@@ -21,6 +23,7 @@ DIRs hold chute results and theta-ramp results (.h5). Writes to FIGDIR:
 Only complete, steady flows enter (the others are listed as skipped).
 """
 import argparse
+import csv
 import glob
 import os
 import sys
@@ -35,7 +38,7 @@ import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
 
 from analysis import friction_law  # noqa: E402
-from lib import aggregate, friction, h5schema, rheology  # noqa: E402
+from lib import aggregate, friction, h5schema, results, rheology  # noqa: E402
 
 
 def find_files(dirs):
@@ -46,14 +49,15 @@ def find_files(dirs):
 
 
 def steady_runs(files, theta, skipped=None):
-    """{mixture key: Run} of complete steady chute runs at ``theta`` (the first of each);
-    mixtures whose runs there are unusable go to ``skipped`` {key: reason} if given."""
-    out = {}
+    """{mixture key: Run} of complete steady chute runs at ``theta``, one per mixture chosen
+    explicitly: the lowest seed (a campaign's own row; replicas with other seeds are compared
+    in docs/benchmark.md, not mixed into the figures), then the first file name. Mixtures whose
+    runs there are unusable go to ``skipped`` {key: reason} if given."""
+    found = {}
     for f in files:
-        try:
-            run = h5schema.read_run(f)
-        except (ValueError, KeyError):
-            continue                                   # a ramp file
+        if results.kind_of(f) != "run":
+            continue
+        run = h5schema.read_run(f)
         a = run.attrs
         if abs(a["theta"] - theta) > 1e-6:
             continue
@@ -63,7 +67,8 @@ def steady_runs(files, theta, skipped=None):
             if skipped is not None:
                 skipped.setdefault(friction_law.mixture(a), why)
             continue
-        out.setdefault(friction_law.mixture(a), run)
+        found.setdefault(friction_law.mixture(a), []).append((int(a["seed"]), f, run))
+    out = {key: min(c, key=lambda x: (x[0], x[1]))[2] for key, c in found.items()}
     if skipped is not None:
         for key in out:
             skipped.pop(key, None)
@@ -88,6 +93,73 @@ def _finish(fig, panels, path, title):
         if ax.get_subplotspec().is_first_col():
             ax.set_ylabel(r"$y/d_s$")
     fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def fig2a(runs, path, theta, max_panels=6):
+    """Pictures of the flowing layer (the paper's Figs. 1 and 2a): every disk of each mixture's
+    final configuration (h5schema /final) drawn to scale, small grains grey, large orange, the
+    bed black; mixtures with the most distinct D_r and S_r first, at most ``max_panels``."""
+    from matplotlib.collections import PatchCollection
+    from matplotlib.patches import Circle
+    keys = [k for k in sorted(runs) if runs[k].final is not None]
+    keys = sorted(keys, key=lambda k: (k == (1.0, 0.0), -k[0], k[1]))[:max_panels]
+    if not keys:
+        return
+    fig, axes = plt.subplots(len(keys), 1, figsize=(7.5, 2.1 * len(keys)), squeeze=False)
+    for ax, key in zip(axes[:, 0], keys):
+        run = runs[key]
+        fin, length = run.final, float(run.attrs["L"])
+        x = np.mod(fin.grains.pos[:, 0], length)
+        disks = [Circle((xi, yi), di / 2) for xi, yi, di in zip(x, fin.grains.pos[:, 1], fin.grains.d)]
+        bed = [Circle((xi, -0.5), di / 2) for xi, di in zip(fin.bed.x, fin.bed.d)]
+        colors = np.where(fin.grains.large, "tab:orange", "0.65")
+        ax.add_collection(PatchCollection(disks, facecolors=colors, edgecolors="k", linewidths=0.2))
+        ax.add_collection(PatchCollection(bed, facecolors="k", edgecolors="k", linewidths=0.2))
+        top = float(np.max(fin.grains.pos[:, 1] + fin.grains.d / 2))
+        ax.set_xlim(0, length)
+        ax.set_ylim(-1.2, top + 0.5)
+        ax.set_aspect("equal")
+        ax.set_yticks([0, 10, 20, 30])
+        label = "quasi-monodisperse" if key == (1.0, 0.0) else f"Dr={key[0]:g}, Sr={key[1]:g}"
+        ax.set_title(f"{label} (t = {run.attrs['t_reached']:.0f} t0)", fontsize=8)
+    axes[-1, 0].set_xlabel(r"$x/d_s$ (flow to the right)")
+    fig.suptitle(f"Fig. 2a: final configurations at theta={theta:g} deg", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def fig_phi_b(fits, path):
+    """phi and b of eq. (7) against D_r, one curve per S_r, with one-standard-error bars; the
+    quasi-monodisperse law at D_r = 1 (dashed line)."""
+    fig, (ax_phi, ax_b) = plt.subplots(1, 2, figsize=(8.0, 3.4))
+    best = {}
+    for r in fits:                      # per mixture: the steady fit if any, else all points
+        key = (r["Dr"], r["Sr"])
+        if key not in best or (r["kind"] == "steady" and best[key]["kind"] != "steady"):
+            best[key] = r
+    mono = best.pop((1.0, 0.0), None)
+    for sr in sorted({k[1] for k in best}):
+        ks = sorted(k for k in best if k[1] == sr)
+        dr = [k[0] for k in ks]
+        for ax, q in ((ax_phi, "phi"), (ax_b, "b")):
+            ax.errorbar(dr, [best[k][q] for k in ks], [best[k][q + "_err"] for k in ks],
+                        marker="o", capsize=2, label=f"Sr={sr:g}")
+    for ax, q in ((ax_phi, "phi"), (ax_b, "b")):
+        if mono is not None:
+            ax.axhline(mono[q], ls="--", color="k", lw=0.8, label="quasi-monodisperse")
+        ax.set_xlabel(r"$D_r$")
+        ax.set_ylabel(q)
+        ax.set_xlim(0.5, 8.5)
+    if best or mono is not None:
+        ax_b.legend(fontsize=7)
+    if not best:
+        ax_phi.text(0.5, 0.5, "no mixture's law measured yet", transform=ax_phi.transAxes,
+                    ha="center", fontsize=8)
+    fig.suptitle("eq. (7): mu* = phi + b I_D per mixture", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -257,13 +329,19 @@ def main(argv=None):
     files = find_files(a.dirs)
     skipped = {}
     runs = steady_runs(files, a.theta, skipped)
+    fig2a(runs, os.path.join(a.out, "fig2a.png"), a.theta)
     fig2b(runs, os.path.join(a.out, "fig2b.png"), a.theta)
     fig3a(runs, os.path.join(a.out, "fig3a.png"), a.theta)
     fig_collapse(runs, os.path.join(a.out, "collapse.png"), a.theta)
     pts = friction_law.load_points(files)
     fits = friction_law.fit_groups(pts)
-    friction_law.main(files + ["--out", a.out])
-    os.replace(os.path.join(a.out, "friction_law.png"), os.path.join(a.out, "fig3b.png"))
+    with open(os.path.join(a.out, "friction_law.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=friction_law.FIELDS)
+        w.writeheader()
+        w.writerows(fits)
+    if pts:
+        friction_law.plot(pts, fits, os.path.join(a.out, "fig3b.png"))
+    fig_phi_b(fits, os.path.join(a.out, "phi_b.png"))
     table(runs, fits, os.path.join(a.out, "paper_table.md"), a.theta, skipped)
     print(f"figures and table in {a.out}")
 

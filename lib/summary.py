@@ -61,10 +61,10 @@ def _bin_values(profiles, k):
     return v, float(stats.block_error(profiles.blocks["vx"][:, k])) * profiles.err_factor
 
 
-def flow_summary(run) -> dict:
+def flow_summary(run, honest=True) -> dict:
     """The scalars of ``lib.h5schema.SUMMARY`` for an ``h5schema.Run`` (NaN where a value does
-    not exist: no profiles, no large grains, too few samples), errors already through
-    the error model (lib.errors.honest)."""
+    not exist: no profiles, no large grains, too few samples), errors through the error model
+    (lib.errors.honest) unless ``honest`` is False (the correlation-widened block errors)."""
     a, pr, ts = run.attrs, run.profiles, run.timeseries
     if pr is not None:              # as every reader sees them (idempotent: read_run widened)
         pr = widen_errors(pr, ts["t"], ts["vx_mean"])
@@ -89,7 +89,7 @@ def flow_summary(run) -> dict:
         dense = np.flatnonzero(pr.nu >= 0.5 * fp.nu_bulk) if np.isfinite(fp.nu_bulk) else []
         out["vx_surface"], out["vx_surface_err"] = _bin_values(pr, dense[-1] if len(dense) else None)
         out["vx_slip"], out["vx_slip_err"] = _bin_values(pr, 0)
-    return errors.honest(out, a)
+    return errors.honest(out, a) if honest else out
 
 
 def of(run) -> dict:

@@ -1,0 +1,295 @@
+"""Every number and figure of docs/study.md (and the replica table of docs/benchmark.md), made
+from the committed results by one command.
+
+    python3 analysis/study_docs.py [RESULTS ...] [--check]
+
+RESULTS: folders of committed results (default campaigns/results/paper). Writes the figures,
+friction_law.csv and paper_table.md of analysis/paper_figures.py into docs/study/, and
+replaces the generated blocks of docs/study.md and docs/benchmark.md, each between
+``<!-- generated:NAME -->`` and ``<!-- /generated:NAME -->``. With --check nothing is
+written: it exits 1 naming every block (and docs/study/friction_law.csv) that differs from what
+the results give, or any decimal number written by hand outside a generated block of
+docs/study.md, so that no number in the study can drift from its data.
+"""
+import argparse
+import glob
+import math
+import os
+import re
+import sys
+import tempfile
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+
+from analysis import friction_law, paper_figures  # noqa: E402
+from lib import claims, h5schema, replicas, results, rheology, summary  # noqa: E402
+
+STUDY = os.path.join(ROOT, "docs", "study.md")
+BENCHMARK = os.path.join(ROOT, "docs", "benchmark.md")
+FIGDIR = os.path.join(ROOT, "docs", "study")
+DEFAULT_RESULTS = [os.path.join(ROOT, "campaigns", "results", "paper")]
+#: the paper's mixtures (section 2): D_r x S_r
+PAPER_DR, PAPER_SR = (2, 3, 4, 6, 8), (0.25, 0.5, 0.75)
+THETA = 17.0
+
+
+def pm(x, e, digits=3):
+    """'x ± e' with ``digits`` significant figures on the error's scale; '–' for NaN."""
+    if x is None or not math.isfinite(x):
+        return "–"
+    if e is None or not math.isfinite(e) or e <= 0:
+        return f"{x:.4g}"
+    decimals = max(0, digits - 1 - int(math.floor(math.log10(e))))
+    decimals = min(decimals, 6)
+    return f"{x:.{decimals}f} ± {e:.{decimals}f}"
+
+
+def load(dirs):
+    """[(path, Run)] of every chute result in ``dirs``, in file-name order."""
+    out = []
+    for d in dirs:
+        for f in sorted(glob.glob(os.path.join(d, "*.h5"))):
+            if results.kind_of(f) == "run":
+                out.append((f, h5schema.read_run(f)))
+    return out
+
+
+def _start(a):
+    if a.get("init"):
+        return "continued"
+    return "graded" if a.get("graded") else ("layered" if a.get("layered") else "random")
+
+
+def mixtures_table(runs, fits):
+    """Markdown: per mixture of the paper at THETA (and the quasi-monodisperse layer), the
+    campaign's run (lowest seed): state, flow summary, fit and cost; missing ones say so."""
+    by_key = {}
+    for path, run in runs:
+        a = run.attrs
+        if abs(a["theta"] - THETA) > 1e-6:
+            continue
+        key = friction_law.mixture(a)
+        if key not in by_key or a["seed"] < by_key[key].attrs["seed"]:
+            by_key[key] = run
+    fit_of = {}
+    for r in fits:
+        k = (r["Dr"], r["Sr"])
+        if k not in fit_of or (r["kind"] == "steady" and fit_of[k]["kind"] != "steady"):
+            fit_of[k] = r
+    lines = ["| Dr | Sr | start | state | steady from / end (t0) | ⟨I_𝒟⟩ | ⟨I⟩ | ⟨μ*⟩ | central 𝒟 "
+             "| ν | H | surface v_x | basal slip | large grains' y | φ | b | cost (core-min) |",
+             "|" + "---|" * 17]
+    keys = [(1.0, 0.0)] + [(float(d), s) for d in PAPER_DR for s in PAPER_SR]
+    total = 0.0
+    for key in keys:
+        run = by_key.get(key)
+        label = ("1", "0") if key == (1.0, 0.0) else (f"{key[0]:g}", f"{key[1]:g}")
+        if run is None:
+            lines.append(f"| {label[0]} | {label[1]} | – | not yet run |" + " – |" * 13)
+            continue
+        a, s = run.attrs, summary.of(run)
+        fit = fit_of.get(key)
+        cost = a["wall_time"] / 60
+        total += cost
+        ts = a.get("t_steady", math.nan)
+        lines.append(
+            f"| {label[0]} | {label[1]} | {_start(a)} | {a['steady']} | "
+            f"{'–' if not math.isfinite(ts) else f'{ts:.0f}'} / {a['t_reached']:.0f} | "
+            f"{pm(s['I_D'], s['I_D_err'])} | {pm(s['I'], s['I_err'])} | "
+            f"{pm(s['mu_star'], s['mu_star_err'])} | {pm(s['D_central'], s['D_central_err'])} | "
+            f"{pm(s['nu_bulk'], s['nu_bulk_err'])} | {s['H_measured']:.1f} | "
+            f"{pm(s['vx_surface'], s['vx_surface_err'])} | {pm(s['vx_slip'], s['vx_slip_err'])} | "
+            f"{pm(s['y_large'], s['y_large_err'])} | "
+            f"{pm(fit['phi'], fit['phi_err']) if fit else '–'} | "
+            f"{pm(fit['b'], fit['b_err']) if fit else '–'} | {cost:.0f} |")
+    have = sum(1 for k in keys[1:] if k in by_key)
+    lines += ["", f"{have} of the paper's 15 mixtures and "
+              f"{'the' if (1.0, 0.0) in by_key else 'no'} quasi-monodisperse layer at θ = "
+              f"{THETA:g}° are in the results; their runs cost {total / 60:.2f} core-hours "
+              f"(wall time of single-threaded jobs, `wall_time`, two jobs on two cores)."]
+    return "\n".join(lines)
+
+
+def claims_table(by_key):
+    """Markdown: the paper's claims (section 4), each with its measure per mixture."""
+    mono = by_key.get((1.0, 0.0))
+    bi = {k: r for k, r in sorted(by_key.items()) if k != (1.0, 0.0)}
+    name = lambda k: f"Dr {k[0]:g} Sr {k[1]:g}"  # noqa: E731
+    rows = []
+
+    def row(claim, measure, cells, verdicts):
+        held = [name(k) for k, v in verdicts.items() if v]
+        failed = [name(k) for k, v in verdicts.items() if not v]
+        verdict = ("confirmed" if held and not failed else "refuted" if failed and not held
+                   else "partly" if held else "not measured")
+        rows.append(f"| {claim} | {measure} | {'; '.join(cells) or '–'} | {verdict}"
+                    f"{': fails for ' + ', '.join(failed) if failed and held else ''} |")
+
+    lay = {k: claims.layers(r.profiles, k[0]) for k, r in bi.items()}
+    row("(i) three layers: small at the bed, mixed, large at the surface",
+        f"layer thickness (d_s) small / mixed / large, large share c = ν_l/ν < {claims.PURE:g} "
+        f"or > {1 - claims.PURE:g}",
+        [f"{name(k)}: {v.small:.0f} / {v.mixed:.0f} / {v.large:.0f}" for k, v in lay.items()],
+        {k: v.three_layers for k, v in lay.items()})
+    row("(ii) 𝒟 rises from 1 at the bed to D_r at the top", "𝒟 of the lowest and highest dense bins",
+        [f"{name(k)}: {v.D_bed:.2f} → {v.D_top:.2f}" for k, v in lay.items()],
+        {k: abs(v.D_bed - 1) < 0.25 and v.D_top > 0.75 * k[0] for k, v in lay.items()})
+    nus = {k: summary.of(r) for k, r in by_key.items()}
+    row("(iii) ν ≈ 0.8, nearly independent of composition", "ν over the central part",
+        [f"{'mono' if k == (1.0, 0.0) else name(k)}: {pm(s['nu_bulk'], s['nu_bulk_err'])}"
+         for k, s in nus.items()],
+        {k: abs(s["nu_bulk"] - 0.8) < 0.03 for k, s in nus.items() if k != (1.0, 0.0)})
+    wb = {k: claims.weight_balance(r.profiles, THETA) for k, r in by_key.items()}
+    row("(iv) P and τ follow the weight (eq. 3)", "largest |P/P_weight − 1| over the central "
+        "part; Στ/ΣP against tan θ",
+        [f"{'mono' if k == (1.0, 0.0) else name(k)}: {v[0]:.3f}; {v[1]:.4f} vs {v[2]:.4f}"
+         for k, v in wb.items()],
+        {k: v[0] < 0.05 and abs(v[1] / v[2] - 1) < 0.02 for k, v in wb.items() if k != (1.0, 0.0)})
+    sh = {k: claims.shear_ratio(r.profiles, k[0]) for k, r in bi.items()}
+    row("(v) the shear rate is lower in the large-grain layer, by about D_r (Bagnold)",
+        "(γ̇/√P) small layer over large layer, against their 𝒟 ratio",
+        [f"{name(k)}: {v[0]:.2f} vs {v[1]:.2f}" for k, v in sh.items() if math.isfinite(v[0])],
+        {k: abs(v[0] / v[1] - 1) < 0.3 for k, v in sh.items() if math.isfinite(v[0])})
+    bs = {k: claims.basal_shear(r.profiles) for k, r in by_key.items()}
+    row("(vi) S_r ≥ ¾ and D_r ≥ 4: strong rise of γ̇ near the bed (sliding)",
+        "γ̇ in the lowest 3 d_s over γ̇ of the central part (mono for scale)",
+        [f"{'mono' if k == (1.0, 0.0) else name(k)}: {v:.2f}" for k, v in bs.items()],
+        {k: (v > 2) == (k[1] >= 0.75 and k[0] >= 4) for k, v in bs.items() if k != (1.0, 0.0)})
+    if mono is not None:
+        col = {k: rheology.collapse(r.profiles, k[0], mono.profiles) for k, r in bi.items()}
+        row("(vii) I_𝒟 collapses on the quasi-monodisperse I where I does not",
+            "I_𝒟/I_mono and I/I_mono at equal pressure (central part), β of d_s 𝒟^β",
+            [f"{name(k)}: {pm(c.I_D_ratio, c.I_D_ratio_err, 2)}, {pm(c.I_ratio, c.I_ratio_err, 2)}, "
+             f"β = {pm(c.beta, c.beta_err, 2)}" for k, c in col.items()],
+            {k: abs(c.I_D_ratio - 1) <= max(2 * c.I_D_ratio_err, 0.15) and
+             abs(c.I_D_ratio - 1) < abs(c.I_ratio - 1) for k, c in col.items()})
+    else:
+        row("(vii) I_𝒟 collapses on the quasi-monodisperse I where I does not",
+            "needs the quasi-monodisperse layer at the same slope", [], {})
+    row("(viii) φ and b depend on the mixture, b decreasing for large D_r and S_r",
+        "fits of eq. (7) per mixture (table above)", [], {})
+    row("(ix) the segregated state does not depend on the initial configuration",
+        "two starts of one mixture (none committed yet)", [], {})
+    return "\n".join(["| claim | measure | per mixture | verdict |", "|---|---|---|---|"] + rows)
+
+
+def replica_table(runs):
+    """Markdown: scene x quantity -> replicas, mean, scatter, mean stated error, their ratio with
+    its 95 % range and chi2/dof against its expected range; stated errors before (the
+    correlation-widened block errors) and after the error model (lib.errors)."""
+    groups = replicas.group((r.attrs, r) for _, r in runs)
+    lines = ["| scene | quantity | R | mean | scatter | stated error before | ratio before (95 %) "
+             "| χ²/dof before (expected 95 %) | stated error after | ratio after |",
+             "|" + "---|" * 10]
+    pooled = {q: [] for q in replicas.QUANTITIES}
+    for key, members in sorted(groups.items(), key=lambda kv: str(kv[0])):
+        if len(members) < 2:
+            continue
+        a = members[0].attrs
+        scene = ("mono" if a["Sr"] == 0 else f"Dr {a['Dr']:g} Sr {a['Sr']:g}") + f" {a['theta']:g}°"
+        raw = [summary.flow_summary(r, honest=False) for r in members]
+        hon = [summary.flow_summary(r) for r in members]
+        for q in replicas.QUANTITIES:
+            before = replicas.scatter([s[q] for s in raw], [s[q + "_err"] for s in raw])
+            after = replicas.scatter([s[q] for s in hon], [s[q + "_err"] for s in hon])
+            if before.n < 2:
+                continue
+            pooled[q].append(before)
+            lines.append(f"| {scene} | {q} | {before.n} | {before.mean:.4g} | {before.scatter:.2g} "
+                         f"| {before.err_mean:.2g} | {before.ratio:.2f} ({before.ratio_lo:.2f}–"
+                         f"{before.ratio_hi:.2f}) | {before.chi2 / before.dof:.2f} "
+                         f"({before.chi2_lo:.2f}–{before.chi2_hi:.2f}) | {after.err_mean:.2g} | "
+                         f"{after.ratio:.2f} |")
+    lines += ["", "Pooled over the scenes (before the error model): the factor k = √(Σχ²/Σdof) "
+              "by which the stated errors fall short, with its 95 % range:", "",
+              "| quantity | scenes | k | 95 % range |", "|---|---|---|---|"]
+    for q, sc in pooled.items():
+        if sc:
+            k, lo, hi = replicas.pooled_factor(sc)
+            lines.append(f"| {q} | {len(sc)} | {k:.2f} | {lo:.2f}–{hi:.2f} |")
+    return "\n".join(lines)
+
+
+def blocks(dirs):
+    """{(file, block name): markdown} of every generated block."""
+    runs = load(dirs)
+    files = [f for d in dirs for f in sorted(glob.glob(os.path.join(d, "*.h5")))
+             + sorted(glob.glob(os.path.join(d, "ramps", "*.h5")))]
+    fits = friction_law.fit_groups(friction_law.load_points(files))
+    steady = paper_figures.steady_runs([p for p, _ in runs], THETA)
+    sizes = results.sizes(dirs[0]) if dirs else {}
+    size_text = (f"{len(sizes)} result files, {sum(sizes.values()) / 1e6:.1f} MB in all, "
+                 f"{max(sizes.values()) / 1e3:.0f} kB the largest" if sizes else "no result files")
+    return {
+        (STUDY, "mixtures"): mixtures_table(runs, fits),
+        (STUDY, "claims"): claims_table(steady),
+        (STUDY, "data"): f"`{os.path.relpath(dirs[0], ROOT)}`: {size_text}.",
+        (BENCHMARK, "replicas"): replica_table(runs),
+    }
+
+
+def fill(text, name, body):
+    """``text`` with the block ``name`` replaced by ``body``; ValueError if it has no block."""
+    begin, end = f"<!-- generated:{name} -->", f"<!-- /generated:{name} -->"
+    pattern = re.compile(re.escape(begin) + r".*?" + re.escape(end), re.S)
+    if not pattern.search(text):
+        raise ValueError(f"no block {begin} ... {end}")
+    return pattern.sub(lambda _: f"{begin}\n{body}\n{end}", text)
+
+
+def hand_numbers(text):
+    """Decimal numbers outside generated blocks and code of a markdown text (lines)."""
+    text = re.sub(r"<!-- generated:(\w+) -->.*?<!-- /generated:\1 -->", "", text, flags=re.S)
+    text = re.sub(r"```.*?```", "", text, flags=re.S)
+    text = re.sub(r"`[^`]*`", "", text)
+    return [ln for ln in text.splitlines() if re.search(r"\d\.\d", ln)]
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("results", nargs="*", default=DEFAULT_RESULTS)
+    ap.add_argument("--check", action="store_true", help="write nothing; exit 1 if stale")
+    a = ap.parse_args(argv)
+    for d in a.results:
+        if not os.path.isdir(d):
+            print(f"study_docs: results folder {d!r} does not exist", file=sys.stderr)
+            return 2
+    gen = blocks(a.results)
+    stale = []
+    for path in sorted({p for p, _ in gen}):
+        text = open(path).read()
+        new = text
+        for (p, name), body in gen.items():
+            if p == path:
+                new = fill(new, name, body)
+        if new != text:
+            stale.append(os.path.relpath(path, ROOT))
+            if not a.check:
+                with open(path, "w") as f:
+                    f.write(new)
+    bad = hand_numbers(open(STUDY).read())
+    with tempfile.TemporaryDirectory() as tmp:
+        out = tmp if a.check else FIGDIR
+        paper_figures.main(a.results + [os.path.join(d, "ramps") for d in a.results
+                                        if os.path.isdir(os.path.join(d, "ramps"))]
+                           + ["--out", out, "--theta", f"{THETA:g}"])
+        for name in ("friction_law.csv", "paper_table.md"):
+            mine, theirs = os.path.join(out, name), os.path.join(FIGDIR, name)
+            if a.check and (not os.path.exists(theirs)
+                            or open(mine).read() != open(theirs).read()):
+                stale.append(os.path.relpath(theirs, ROOT))
+    if a.check:
+        for ln in bad:
+            print(f"study_docs: a number written by hand in docs/study.md: {ln.strip()[:120]}",
+                  file=sys.stderr)
+        for s in stale:
+            print(f"study_docs: {s} is not what the results give: run "
+                  f"`python3 analysis/study_docs.py`", file=sys.stderr)
+        return 1 if stale or bad else 0
+    print("docs regenerated: " + (", ".join(stale) if stale else "no block changed"))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
