@@ -23,7 +23,10 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
 from analysis import friction_law, paper_figures  # noqa: E402
-from lib import claims, h5schema, replicas, results, rheology, summary  # noqa: E402
+import numpy as np  # noqa: E402
+
+from lib import claims, h5schema, replicas, results, rheology, stats, summary  # noqa: E402
+from lib import scene as scene_lib  # noqa: E402
 
 STUDY = os.path.join(ROOT, "docs", "study.md")
 BENCHMARK = os.path.join(ROOT, "docs", "benchmark.md")
@@ -211,6 +214,50 @@ def replica_table(runs):
     return "\n".join(lines)
 
 
+def _blocking_growth(run, s, counts=(20, 4)):
+    """Plain block error of <v_x> over the run's window with counts[1] blocks over that with
+    counts[0]: about 1 when the flow forgets faster than the longer blocks, larger when slow
+    drifts outlast the blocks (then no error from this window can see them)."""
+    t = np.asarray(run.timeseries["t"])
+    w = np.asarray(run.timeseries["vx_mean"])[(t >= s["t_from"] - 1e-9) & (t <= s["t_to"] + 1e-9)]
+    if len(w) < 2 * counts[0]:
+        return math.nan
+    err = [stats.block_error([w[b].mean() for b in stats.block_slices(len(w), n)]) for n in counts]
+    return float(err[1] / err[0])
+
+
+def replica_diagnostics(runs):
+    """Markdown: per replica of each scene, its averaging window, the correlation widening,
+    the blocking growth of <v_x>'s error, its basal slip and its bed's roughness (mean height
+    of a unit disk resting in the bed's gaps, lib.scene.bed_dips); then, across the replicas,
+    how <v_x> and <I_D> go with the bed and the slip (Pearson r)."""
+    groups = replicas.group((r.attrs, r) for _, r in runs)
+    lines = ["| scene | seed | window (t0) | tau_vx (t0) | widening | blocking growth "
+             "| ⟨I_𝒟⟩ | ⟨v_x⟩ | basal slip | bed dip (d_s) |", "|" + "---|" * 10]
+    corr = []
+    for key, members in sorted(groups.items(), key=lambda kv: str(kv[0])):
+        if len(members) < 2:
+            continue
+        a = members[0].attrs
+        scene = ("mono" if a["Sr"] == 0 else f"Dr {a['Dr']:g} Sr {a['Sr']:g}") + f" {a['theta']:g}°"
+        vals = []
+        for r in sorted(members, key=lambda r: r.attrs["seed"]):
+            s = summary.flow_summary(r, honest=False)
+            dip = float(np.mean(scene_lib.bed_dips(r.final.bed))) if r.final is not None else math.nan
+            vals.append((s["vx_mean"], s["I_D"], s["vx_slip"], dip))
+            lines.append(f"| {scene} | {r.attrs['seed']} | {s['t_from']:.0f}–{s['t_to']:.0f} | "
+                         f"{s['tau_vx']:.0f} | {s['err_factor']:.2f} | {_blocking_growth(r, s):.2f} | "
+                         f"{pm(s['I_D'], s['I_D_err'])} | {pm(s['vx_mean'], s['vx_mean_err'])} | "
+                         f"{pm(s['vx_slip'], s['vx_slip_err'])} | {dip:.4f} |")
+        v = np.array(vals)
+        r_of = lambda i, j: float(np.corrcoef(v[:, i], v[:, j])[0, 1]) if len(v) > 2 else math.nan  # noqa: E731
+        corr.append(f"| {scene} | {len(v)} | {r_of(0, 3):+.2f} | {r_of(0, 2):+.2f} | "
+                    f"{r_of(1, 2):+.2f} | {r_of(1, 3):+.2f} |")
+    lines += ["", "| scene | R | r(⟨v_x⟩, bed dip) | r(⟨v_x⟩, slip) | r(⟨I_𝒟⟩, slip) "
+              "| r(⟨I_𝒟⟩, bed dip) |", "|---|---|---|---|---|---|"] + corr
+    return "\n".join(lines)
+
+
 def blocks(dirs):
     """{(file, block name): markdown} of every generated block."""
     runs = load(dirs)
@@ -226,6 +273,7 @@ def blocks(dirs):
         (STUDY, "claims"): claims_table(steady),
         (STUDY, "data"): f"`{os.path.relpath(dirs[0], ROOT)}`: {size_text}.",
         (BENCHMARK, "replicas"): replica_table(runs),
+        (BENCHMARK, "replica-diagnostics"): replica_diagnostics(runs),
     }
 
 

@@ -242,3 +242,22 @@ def profile_edges(p):
     dilated layer and its saltating surface), in steps of binWidth (d_s)."""
     n_bins = int(np.ceil((1.5 * p["H"] + 2 * p["Dr"] * (1 + p["poly"])) / p["binWidth"]))
     return np.arange(n_bins + 1) * p["binWidth"]
+
+
+def bed_dips(bed, d=1.0):
+    """Heights (d_s) above the bed's centre line at which a disk of diameter ``d`` rests in
+    each of the bed's n gaps, between neighbours i and i+1 (periodic), (n,) array.
+
+    Neighbouring bed disks touch (make_bed), so the resting disk's centre is the apex of a
+    triangle with sides r_i + r, r_{i+1} + r and r_i + r_{i+1} (r = d/2); its height over the
+    base follows from Heron's formula. Their spread measures the bed's roughness as a grain
+    of size d sees it: a bed of equal disks d_b has a single height, sqrt(3)/2 (d_b + d)/2 when
+    d = d_b.
+    """
+    r1 = np.asarray(bed.d, float) / 2
+    r2 = np.roll(r1, -1)
+    r = d / 2
+    a, b, c = r1 + r, r2 + r, r1 + r2
+    s = (a + b + c) / 2
+    area = np.sqrt(np.maximum(s * (s - a) * (s - b) * (s - c), 0.0))
+    return 2 * area / c

@@ -152,3 +152,14 @@ def test_cell_limits():
     top = np.max(g.pos[:, 1] + g.d / 2)
     assert cell.y_top_max > 2 * top                          # room to dilate above the deposit
     assert cell.y_top_max < scene.BED_Y + cell.ly - 0.6      # below the bed's periodic image
+
+
+def test_bed_dips_of_equal_disks_and_of_a_drawn_bed():
+    from lib.scene import Bed, bed_dips, make_bed
+    equal = Bed(x=np.arange(50.0) + 0.5, d=np.ones(50))
+    np.testing.assert_allclose(bed_dips(equal), np.sqrt(3) / 2)
+    bed = make_bed(50.0, 0.2, np.random.default_rng(1))
+    h = bed_dips(bed)
+    assert len(h) == len(bed.d) and 0.75 < h.min() and h.max() < 0.95
+    # a small disk sinks deeper into the gaps than a large one rises above its centre line
+    assert np.all(bed_dips(bed, 0.5) < bed_dips(bed, 2.0))

@@ -26,3 +26,32 @@ def test_fill_replaces_one_block_and_refuses_a_missing_one():
     assert study_docs.fill(text, "t", "new") == "a\n<!-- generated:t -->\nnew\n<!-- /generated:t -->\nb"
     with pytest.raises(ValueError, match="no block"):
         study_docs.fill(text, "u", "x")
+
+
+def test_tables_from_synthetic_results_of_two_seeds(tmp_path):
+    """The generator's tables on Bagnold layers: the mixture's row, its claims, and replica
+    rows for the two seeds of one scene."""
+    import numpy as np
+
+    from lib import h5schema, summary
+    from tests.test_analysis import bagnold_run
+    from tests.test_results import _start
+    for seed in (1, 2):
+        for key in ((1.0, 0.0), (4.0, 0.5)):
+            run, _ = bagnold_run(17, sr=key[1], dr=key[0], seed=seed)
+            run.attrs.update(seed=seed, graded=1 if key[1] else 0, wall_time=600.0,
+                             t_reached=900.0, t_steady=300.0)
+            run.final = _start(np.random.default_rng(seed))
+            run.summary = dict(summary.flow_summary(run), error_model=summary.ERROR_MODEL)
+            h5schema.write_run(tmp_path / f"r-{key[0]:g}-{key[1]:g}-{seed}.h5", run)
+    gen = study_docs.blocks([str(tmp_path)])
+    table = gen[(study_docs.STUDY, "mixtures")]
+    assert "| 4 | 0.5 | graded | steady | 300 / 900 |" in table
+    assert "| 8 | 0.75 | – | not yet run |" in table
+    assert "1 of the paper's 15 mixtures and the quasi-monodisperse layer" in table
+    claims = gen[(study_docs.STUDY, "claims")]
+    assert "(i) three layers" in claims and "| confirmed" in claims.split("(ii)")[0].split("(i)")[1]
+    rep = gen[(study_docs.BENCHMARK, "replicas")]
+    assert "| Dr 4 Sr 0.5 17° | I_D | 2 |" in rep and "| mono 17° | vx_mean | 2 |" in rep
+    diag = gen[(study_docs.BENCHMARK, "replica-diagnostics")]
+    assert "| Dr 4 Sr 0.5 17° | 2 |" in diag
