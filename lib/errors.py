@@ -3,17 +3,59 @@
 A chute run's errors start as block errors of its averaging window (lib.stats), widened for
 the flow's correlation time (lib.profiles.widen_errors). Whether that covers the scatter
 between independent runs of one scene is measured with replicas (docs/benchmark.md,
-"Seed-to-seed scatter"); :func:`honest` applies the correction that measurement chose, in one
-place, to every error of a flow summary (lib.summary).
+"Seed-to-seed scatter"; lib.replicas). :func:`honest` applies the correction that measurement
+chose, in one place, to every error of a flow summary (lib.summary) and to the precision
+stop (lib.summary.precision_error):
+
+    err_honest = sqrt(err_widened^2 + (FLOOR[q] * |value|)^2)
+
+a relative floor per quantity q: the spread of the means of independent scenes (each seed
+draws its own bed, sizes and deposit), which no averaging time inside one run removes
+(lib.replicas.relative_floor, pooled over the replica scenes).
 """
 from __future__ import annotations
 
-__all__ = ["MODEL", "honest"]
+import math
 
-#: name of the model in force, stored with every summary (``/summary`` attribute error_model)
-MODEL = "correlation-widened blocks"
+__all__ = ["MODEL", "FLOOR", "honest", "honest_error", "precision_reached"]
+
+#: relative floor per flow-summary quantity (names of lib.h5schema.SUMMARY); quantities not
+#: listed keep their widened block errors
+FLOOR: dict[str, float] = {}
+
+#: name of the model in force, stored with every summary (``/summary`` attribute error_model);
+#: a stored summary made under another model is recomputed by lib.summary.of
+MODEL = "correlation-widened blocks" + ("".join(f"; {q} floor {f:g}" for q, f in FLOOR.items())
+                                        if FLOOR else "")
 
 
-def honest(summary: dict, attrs: dict) -> dict:
-    """``summary`` with its ``*_err`` entries through the error model (today: unchanged)."""
-    return dict(summary)
+def honest_error(quantity: str, value: float, err: float) -> float:
+    """The honest standard error of one ``quantity`` from its widened block error ``err``."""
+    f = FLOOR.get(quantity, 0.0)
+    if not f or not math.isfinite(value):
+        return err
+    return math.hypot(err, f * abs(value))
+
+
+def honest(summary: dict, attrs: dict | None = None) -> dict:
+    """``summary`` with every ``<q>_err`` of a quantity with a floor through :func:`honest_error`."""
+    out = dict(summary)
+    for q in FLOOR:
+        if q in out and f"{q}_err" in out:
+            out[f"{q}_err"] = honest_error(q, out[q], out[f"{q}_err"])
+    return out
+
+
+def precision_reached(quantity: str, value: float, err: float, precision: float):
+    """(done, relative honest error, why) for a run that averages until ``quantity`` is known
+    to ``precision`` (relative): done when the honest error is within it ('precision'), or when
+    the block part ``err`` has fallen to half the floor ('floor': averaging longer could lower
+    the honest error by at most 12 %, one run cannot do better; replicas can, as 1/sqrt(R))."""
+    if not math.isfinite(value) or value == 0 or not math.isfinite(err):
+        return False, math.inf, ""
+    rel = honest_error(quantity, value, err) / abs(value)
+    if rel <= precision:
+        return True, rel, "precision"
+    if FLOOR.get(quantity, 0.0) and err <= 0.5 * FLOOR[quantity] * abs(value):
+        return True, rel, "floor"
+    return False, rel, ""

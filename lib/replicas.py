@@ -95,3 +95,29 @@ def pooled_factor(scatters) -> tuple[float, float, float]:
     q_lo, q_hi = sps.chi2.ppf([0.025, 0.975], dof)
     k = math.sqrt(chi2 / dof)
     return k, k * math.sqrt(dof / q_hi), k * math.sqrt(dof / q_lo)
+
+
+def relative_floor(scenes) -> float:
+    """The relative error floor f that makes the replicas' chi2 equal their degrees of
+    freedom when every stated error s_i is replaced by sqrt(s_i^2 + (f xbar)^2), pooled over
+    ``scenes`` [(values (R,), errors (R,)), ...]; 0 if the stated errors already cover the
+    scatter. The model of quenched disorder: each seed's scene (bed, sizes, deposit) has a
+    mean of its own, which no averaging time removes and which a single run cannot see."""
+    from scipy.optimize import brentq
+    data = []
+    for x, s in scenes:
+        x, s = np.asarray(x, float), np.asarray(s, float)
+        ok = np.isfinite(x) & np.isfinite(s) & (s > 0)
+        if ok.sum() >= 2:
+            data.append((x[ok], s[ok]))
+    if not data:
+        return math.nan
+    dof = sum(len(x) - 1 for x, _ in data)
+
+    def excess(f):
+        return sum(np.sum((x - x.mean()) ** 2 / (s ** 2 + (f * x.mean()) ** 2))
+                   for x, s in data) - dof
+
+    if excess(0.0) <= 0:
+        return 0.0
+    return float(brentq(excess, 0.0, 1.0))

@@ -21,7 +21,7 @@ import numpy as np
 from . import errors, rheology, stats
 from .profiles import widen_errors
 
-__all__ = ["flow_summary", "of", "averaging_window", "ERROR_MODEL"]
+__all__ = ["flow_summary", "of", "precision_error", "averaging_window", "ERROR_MODEL"]
 
 ERROR_MODEL = errors.MODEL
 
@@ -93,7 +93,15 @@ def flow_summary(run, honest=True) -> dict:
 
 
 def of(run) -> dict:
-    """A run's flow summary: the stored ``/summary`` group if the file has one, else
-    :func:`flow_summary`."""
+    """A run's flow summary: the stored ``/summary`` group if the file has one made under the
+    error model in force, else :func:`flow_summary` (older files, or a model changed since)."""
     stored = getattr(run, "summary", None)
-    return dict(stored) if stored else flow_summary(run)
+    if stored and stored.get("error_model") == ERROR_MODEL:
+        return dict(stored)
+    return dict(flow_summary(run), error_model=ERROR_MODEL)
+
+
+def precision_error(quantity, value, err):
+    """The error a precision stop judges (``precision`` of <I_D>): the honest one
+    (lib.errors.honest_error), so that "2 %" means 2 % of the run-to-run scatter too."""
+    return errors.honest_error(quantity, value, err)

@@ -38,3 +38,14 @@ def test_replicas_are_grouped_by_everything_but_the_seed():
     c = dict(a, seed=3, theta=20.0)
     g = replicas.group([(a, "a"), (b, "b"), (c, "c")])
     assert sorted(map(sorted, g.values())) == [["a", "b"], ["c"]]
+
+
+def test_relative_floor_recovers_a_quenched_scatter_and_is_zero_for_honest_errors():
+    rng = np.random.default_rng(4)
+    scenes = []
+    for m in np.linspace(0.03, 0.09, 80):
+        own = m * (1 + 0.04 * rng.normal(size=4))          # each seed's own mean: 4 %
+        scenes.append((own + 0.01 * m * rng.normal(size=4), np.full(4, 0.01 * m)))
+    assert replicas.relative_floor(scenes) == pytest.approx(0.04, rel=0.15)
+    honest = [(m + 0.002 * rng.normal(size=4), np.full(4, 0.002)) for m in np.linspace(0.5, 1, 80)]
+    assert replicas.relative_floor(honest) < 0.002
