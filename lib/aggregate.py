@@ -83,3 +83,25 @@ def read_csv(path):
                     row[k] = v
             out.append(row)
     return out
+
+
+def combine_replicas(rows):
+    """One row per scene of ``rows`` (summarise()'s) whose runs differ only in their seed
+    (lib.replicas.scene_key on the parameter columns): R, the seeds, and each flow quantity's
+    mean and honest combined error (lib.replicas.combine). Only complete steady runs count."""
+    from . import replicas
+    groups = {}
+    for r in rows:
+        if r.get("status") != "complete" or r.get("steady") != "steady":
+            continue
+        key = tuple((c, r[c]) for c in PARAM_COLUMNS if c != "seed")
+        groups.setdefault(key, []).append(r)
+    out = []
+    for key, members in groups.items():
+        row = dict(key, R=len(members), seeds=" ".join(f"{m['seed']:g}" for m in members))
+        for q in ("I_D", "I", "mu_star", "nu_bulk", "D_central", "vx_mean", "vx_surface",
+                  "vx_slip", "y_large"):
+            row[q], row[q + "_err"] = replicas.combine([m[q] for m in members],
+                                                       [m[q + "_err"] for m in members])
+        out.append(row)
+    return out

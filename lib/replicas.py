@@ -23,7 +23,8 @@ from scipy import stats as sps
 
 from . import params
 
-__all__ = ["Scatter", "scatter", "scene_key", "group", "pooled_factor", "QUANTITIES"]
+__all__ = ["Scatter", "scatter", "scene_key", "group", "pooled_factor", "relative_floor",
+           "combine", "QUANTITIES"]
 
 #: flow-summary quantities compared between replicas (names of lib.h5schema.SUMMARY)
 QUANTITIES = ("I_D", "I", "mu_star", "nu_bulk", "vx_mean", "D_central", "y_large",
@@ -121,3 +122,17 @@ def relative_floor(scenes) -> float:
     if excess(0.0) <= 0:
         return 0.0
     return float(brentq(excess, 0.0, 1.0))
+
+
+def combine(values, errors) -> tuple[float, float]:
+    """(mean, standard error) of one quantity over R replicas: the plain mean, with the larger
+    of the error its members state (sqrt(sum s_i^2) / R) and their scatter's (std / sqrt(R)),
+    so that a combined point is honest even when its members' errors are not."""
+    x, s = np.asarray(values, float), np.asarray(errors, float)
+    ok = np.isfinite(x)
+    x, s = x[ok], s[ok]
+    if not len(x):
+        return math.nan, math.nan
+    stated = float(np.sqrt(np.nansum(s ** 2)) / len(x))
+    spread = float(np.std(x, ddof=1) / math.sqrt(len(x))) if len(x) > 1 else math.nan
+    return float(np.mean(x)), float(np.nanmax([stated, spread]))

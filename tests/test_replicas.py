@@ -49,3 +49,27 @@ def test_relative_floor_recovers_a_quenched_scatter_and_is_zero_for_honest_error
     assert replicas.relative_floor(scenes) == pytest.approx(0.04, rel=0.15)
     honest = [(m + 0.002 * rng.normal(size=4), np.full(4, 0.002)) for m in np.linspace(0.5, 1, 80)]
     assert replicas.relative_floor(honest) < 0.002
+
+
+def test_combine_takes_the_larger_of_stated_and_scatter_errors():
+    m, e = replicas.combine([1.0, 1.2, 0.8, 1.0], [0.01, 0.01, 0.01, 0.01])
+    assert m == pytest.approx(1.0) and e == pytest.approx(np.std([1, 1.2, 0.8, 1], ddof=1) / 2)
+    m, e = replicas.combine([1.0, 1.0001], [0.1, 0.1])
+    assert e == pytest.approx(np.sqrt(0.02) / 2)
+    assert replicas.combine([2.0], [0.1]) == (2.0, 0.1)
+
+
+def test_aggregate_combines_the_seeds_of_one_scene():
+    from lib import aggregate
+    base = dict(Dr=3.0, Sr=0.5, theta=17.0, H=30.0, L=50.0, kn=1e5, dtFrac=0.1, e=0.1, mu=0.4,
+                detectSteady=1, status="complete", steady="steady")
+    q = {k: 1.0 for k in ("I_D", "I", "mu_star", "nu_bulk", "D_central", "vx_mean", "vx_surface",
+                          "vx_slip", "y_large")}
+    q.update({k + "_err": 0.01 for k in list(q)})
+    rows = [dict(base, seed=s, **dict(q, I_D=0.03 + 0.001 * s)) for s in (1, 2, 3)]
+    rows.append(dict(base, seed=4, theta=20.0, **q))
+    rows.append(dict(base, seed=5, status="failed: x", **q))
+    out = aggregate.combine_replicas(rows)
+    three = next(r for r in out if r["theta"] == 17.0)
+    assert three["R"] == 3 and three["seeds"] == "1 2 3"
+    assert three["I_D"] == pytest.approx(0.032) and three["I_D_err"] == pytest.approx(0.01 * np.sqrt(3) / 3)
