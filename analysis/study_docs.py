@@ -12,6 +12,7 @@ the results give, or any decimal number written by hand outside a generated bloc
 docs/study.md, so that no number in the study can drift from its data.
 """
 import argparse
+import dataclasses
 import glob
 import math
 import os
@@ -25,7 +26,7 @@ sys.path.insert(0, ROOT)
 from analysis import friction_law, paper_figures  # noqa: E402
 import numpy as np  # noqa: E402
 
-from lib import claims, h5schema, replicas, results, rheology, stats, summary  # noqa: E402
+from lib import claims, errors, h5schema, replicas, results, rheology, stats, summary  # noqa: E402
 from lib import scene as scene_lib  # noqa: E402
 
 STUDY = os.path.join(ROOT, "docs", "study.md")
@@ -160,7 +161,12 @@ def claims_table(by_key):
         [f"{'mono' if k == (1.0, 0.0) else name(k)}: {v:.2f}" for k, v in bs.items()],
         {k: (v > 2) == (k[1] >= 0.75 and k[0] >= 4) for k, v in bs.items() if k != (1.0, 0.0)})
     if mono is not None:
-        col = {k: rheology.collapse(r.profiles, k[0], mono.profiles) for k, r in bi.items()}
+        col = {}
+        for k, r in bi.items():             # ratio errors through the error model (lib.errors)
+            c = rheology.collapse(r.profiles, k[0], mono.profiles)
+            col[k] = dataclasses.replace(
+                c, I_D_ratio_err=errors.honest_ratio_error(c.I_D_ratio, c.I_D_ratio_err, "I_D", "I"),
+                I_ratio_err=errors.honest_ratio_error(c.I_ratio, c.I_ratio_err, "I", "I"))
         row("(vii) I_𝒟 collapses on the quasi-monodisperse I where I does not",
             "I_𝒟/I_mono and I/I_mono at equal pressure (central part), β of d_s 𝒟^β",
             [f"{name(k)}: {pm(c.I_D_ratio, c.I_D_ratio_err, 2)}, {pm(c.I_ratio, c.I_ratio_err, 2)}, "

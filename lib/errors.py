@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["MODEL", "FLOOR", "honest", "honest_error", "precision_reached"]
+__all__ = ["MODEL", "FLOOR", "honest", "honest_error", "honest_ratio_error", "precision_reached"]
 
 #: relative floor per flow-summary quantity (names of lib.h5schema.SUMMARY); quantities not
 #: listed keep their widened block errors
@@ -59,3 +59,12 @@ def precision_reached(quantity: str, value: float, err: float, precision: float)
     if FLOOR.get(quantity, 0.0) and err <= 0.5 * FLOOR[quantity] * abs(value):
         return True, rel, "floor"
     return False, rel, ""
+
+
+def honest_ratio_error(ratio: float, err: float, numerator: str, denominator: str) -> float:
+    """Honest error of a ratio of two runs' quantities (e.g. I_D of a mixture over the
+    quasi-monodisperse I): the floors of both add in quadrature, relative to the ratio."""
+    f = math.hypot(FLOOR.get(numerator, 0.0), FLOOR.get(denominator, 0.0))
+    if not f or not math.isfinite(ratio):
+        return err
+    return math.hypot(err, f * abs(ratio))

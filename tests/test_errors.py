@@ -31,3 +31,9 @@ def test_precision_stop_on_the_honest_error(floor):
     done, rel, why = errors.precision_reached("I_D", 0.05, 0.0007, 0.02)
     assert done and why == "floor" and rel == pytest.approx(math.hypot(0.014, 0.03))
     assert errors.precision_reached("I_D", math.nan, 0.001, 0.02)[0] is False
+
+
+def test_ratio_floor_combines_both_runs(floor, monkeypatch):
+    monkeypatch.setitem(errors.FLOOR, "I", 0.04)
+    assert errors.honest_ratio_error(1.0, 0.01, "I_D", "I") == pytest.approx(math.hypot(0.01, 0.05))
+    assert errors.honest_ratio_error(1.0, 0.01, "vx_slip", "mu_star") == 0.01
