@@ -7,7 +7,7 @@
 - bulk solid fraction and measured height;
 - momentum balance of a steady uniform flow (eq. 3): P = sigma_yy against g cos(theta)
   int_y nu dy', and tau / P against tan(theta), per bin with block errors; the largest relative
-  deviation over the bulk bins (default 5 <= y <= H - 5);
+  deviation over the bulk bins (default: the central part, lib.rheology.central_part);
 - v_x(y), D(y) (eq. 4), I(y), I_D(y) per bin; the flow summary (lib.rheology.flow_point);
 - cost: wall time, steps and particle-steps per second.
 """
@@ -25,7 +25,7 @@ from lib import aggregate, h5schema, rheology  # noqa: E402
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("run")
-    ap.add_argument("--bins", default=None, help="bulk range lo:hi in d_s (default 5:H-5)")
+    ap.add_argument("--bins", default=None, help="bulk range lo:hi in d_s (default: the central part)")
     a = ap.parse_args(argv)
     run = h5schema.read_run(a.run)
     at, pr, ts = run.attrs, run.profiles, run.timeseries
@@ -40,7 +40,6 @@ def main(argv=None):
     h, nu_b = rheology.flow_height(pr.edges, pr.nu)
     print(f"H_measured={h:.2f} d_s, nu_bulk={nu_b:.4f}, overlaps: max {at.get('overlap_max', np.nan):.2e} "
           f"(averaging window {at.get('overlap_max_avg', np.nan):.2e}), mean {at.get('overlap_mean', np.nan):.2e}")
-    lo, hi = (5.0, h - 5.0) if a.bins is None else map(float, a.bins.split(":"))
     p, tau = rheology.pressure_shear(pr.sigma)
     p_w, _ = rheology.weight_above(pr.edges, pr.nu, at["theta"])
     p_err = pr.sigma_err[:, 1, 1]
@@ -54,7 +53,12 @@ def main(argv=None):
         print(f"{y:5.1f} {pr.nu[k]:6.3f} {pr.vx[k]:8.3f} {pr.vx_err[k]:6.3f} {p[k]:8.3f} "
               f"{p_err[k]:6.3f} {p_w[k]:8.3f} {rel:+7.3f} {loc['mu'][k]:6.3f} {mu_t:6.3f} "
               f"{loc['D'][k]:5.2f} {loc['I'][k]:6.3f} {loc['I_D'][k]:6.3f}")
-    bulk = (pr.y >= lo) & (pr.y <= hi)
+    if a.bins is None:
+        bulk = rheology.central_part(pr)[2]
+        lo, hi = pr.y[bulk].min(), pr.y[bulk].max()
+    else:
+        lo, hi = map(float, a.bins.split(":"))
+        bulk = (pr.y >= lo) & (pr.y <= hi)
     dev = p[bulk] / p_w[bulk] - 1
     sig = (p[bulk] - p_w[bulk]) / p_err[bulk]
     mu_bulk = np.sum(tau[bulk]) / np.sum(p[bulk])

@@ -27,7 +27,7 @@ import numpy as np  # noqa: E402
 from lib import aggregate, benchmark, h5schema, rheology  # noqa: E402
 
 QUANTITIES = (("vx_mean", "<v_x>"), ("I_D", "<I_D>"), ("mu_star", "<mu*>"), ("I", "<I>"),
-              ("D_central", "<D> (5 <= y <= H-5)"))
+              ("D_central", "<D> (central part)"))
 
 
 def averaging_window(a):
@@ -90,17 +90,16 @@ def plot(runs, labels, path):
         ax_vx.errorbar(pr.vx, pr.y, xerr=pr.vx_err, color=color, lw=0.8, label=label)
         loc = rheology.local_rheology(pr.y, pr.nu_s, pr.nu_l, pr.vx, pr.sigma, a["Dr"])
         ax_d.plot(pr.y, loc["D"], color=color, lw=0.8)
-        h = a.get("H_measured", np.nan)
-        core = (pr.y >= 5) & (pr.y <= h - 5)
+        core = rheology.central_part(pr)[2]
         ax_i.plot(pr.y[core], loc["I_D"][core], color=color, lw=0.8)
     ax_v.set_ylabel(r"mean $v_x$ [$\sqrt{g d_s}$]")
     ax_v.legend(fontsize=8)
     ax_y.set_ylabel(r"$\langle y\rangle_{large}$ [$d_s$]")
-    ax_y.set_xlabel(r"$t$ [$\sqrt{d_s/g}$] (shaded: averaging windows)")
+    ax_y.set_xlabel(r"$t$ [$t_0$] (shaded: averaging windows)")
     ax_vx.set_xlabel(r"$v_x$ [$\sqrt{g d_s}$]")
     ax_vx.set_ylabel(r"$y$ [$d_s$]")
     ax_d.set_ylabel(r"$\mathcal{D}(y)$ (eq. 4)")
-    ax_i.set_ylabel(r"$I_\mathcal{D}(y)$ (eq. 6), $5 \leq y \leq H-5$")
+    ax_i.set_ylabel(r"$I_\mathcal{D}(y)$ (eq. 6), central part")
     ax_i.set_xlabel(r"$y$ [$d_s$]")
     a = runs[0].attrs
     fig.suptitle(f"Dr={a['Dr']:g} Sr={a['Sr']:g} theta={a['theta']:g} H={a['H']:g}")

@@ -5,7 +5,8 @@ its steady flow lies from a stiff, small-step, long-averaged reference of the sa
 
 - scalars ``vx_mean`` (sqrt(g d_s)), ``nu_bulk``, ``I_D``, ``mu_star`` (lib.aggregate.summarise):
   relative deviation q / q_ref - 1 and its noise sqrt(err^2 + err_ref^2) / |q_ref|;
-- profiles v_x(y) and D(y) (eq. 4) over the reference's central part 5 <= y <= H - 5:
+- profiles v_x(y) and D(y) (eq. 4) over the reference's central part (lib.rheology.central_part,
+  the one rule of the paper's central part, which keeps the central half of a thin layer):
   relative L2 distance ||f - f_ref|| / ||f_ref|| on the common bins, and its noise
   sqrt(sum(err^2 + err_ref^2)) / ||f_ref|| (the L2 distance two independent noisy copies of the
   same profile would show on average).
@@ -67,7 +68,8 @@ def _diameter_profile(pr, dr):
 
 def compare(run, ref, margin=5.0):
     """Deviations of h5schema.Run ``run`` from ``ref`` (same scene and bin edges; the
-    profiles' common bins are compared).
+    profiles' common bins of the reference's central part are compared, ``margin`` in d_s as
+    in lib.rheology.central_part).
 
     Returns a dict: ``dev_<q>`` and ``noise_<q>`` for q in :data:`SCALARS`, ``l2_vx``,
     ``l2_vx_noise``, ``l2_D``, ``l2_D_noise``, ``bias`` (names of the quantities whose
@@ -88,8 +90,7 @@ def compare(run, ref, margin=5.0):
     n = min(len(pr.y), len(pf.y)) if pr is not None and pf is not None else 0
     if n == 0 or not np.allclose(pr.y[:n], pf.y[:n]):
         raise ValueError("compare: runs without profiles or with different bins")
-    h = r["H_measured"]
-    mask = (pf.y[:n] >= margin) & (pf.y[:n] <= h - margin)
+    mask = rheology.central_part(pf, margin)[2][:n]
     out["l2_vx"], out["l2_vx_noise"] = profile_l2(pr.vx[:n], pr.vx_err[:n], pf.vx[:n],
                                                   pf.vx_err[:n], mask)
     dr = float(ref.attrs["Dr"])

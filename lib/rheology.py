@@ -4,9 +4,10 @@ All inputs are per-bin arrays on the same bins (bins first); lengths in d_s, str
 rho g d_s, shear rates in 1/t0.
 
 The flow's summary (:func:`flow_point`) follows the paper: I_D(y) = gamma_dot D d_s sqrt(rho/P)
-(eq. 6) and mu*(y) = tau/P are averaged over the central part 5 <= y <= H - 5 of the layer,
-where I_D is flat; H is the measured height (:func:`flow_height`). Errors come from the same
-computation repeated on each averaging block (``Profiles.blocks``) and block averaging.
+(eq. 6) and mu*(y) = tau/P are averaged over the central part of the layer
+(:func:`central_part`, the one home of that rule), where I_D is flat; H is the measured height
+(:func:`flow_height`). Errors come from the same computation repeated on each averaging block
+(``Profiles.blocks``) and block averaging.
 """
 from __future__ import annotations
 
@@ -116,7 +117,7 @@ def local_rheology(y, nu_s, nu_l, vx, sigma, dr):
 class FlowPoint:
     """One flow's summary over its central part (values and block-averaging errors).
 
-    H (d_s), nu_bulk; I_D, mu, I: means of I_D(y), mu*(y), I(y) over 5 <= y <= H - 5;
+    H (d_s), nu_bulk; I_D, mu, I: means of I_D(y), mu*(y), I(y) over :func:`central_part`;
     D: mean of D(y) there; vx_surface: v_x at the highest central bin (sqrt(g d_s));
     n_central: bins averaged. ``*_err`` are NaN when the profiles carry no blocks.
     """
@@ -136,9 +137,12 @@ class FlowPoint:
 
 
 def central_part(profiles, margin=5.0):
-    """(H, nu_bulk, mask (n,) of the bins margin <= y <= H - margin), H the measured height
-    (paper: margin = 5 d_s); layers thinner than 4 margins (H < 20 d_s) keep their central
-    half, H/4 <= y <= 3H/4. The mask is all False when there is no layer."""
+    """The central part of a layer, the one rule every script uses: 5 <= y <= H - 5 (paper).
+
+    Returns (H, nu_bulk, mask): H (d_s) and nu_bulk from :func:`flow_height`, mask (n,) bool of
+    the bins margin <= y <= H - margin (paper: margin = 5 d_s); layers thinner than 4 margins
+    (H < 20 d_s) keep their central half, H/4 <= y <= 3H/4. The mask is all False when there
+    is no layer."""
     h, nu_bulk = flow_height(profiles.edges, profiles.nu)
     if np.isfinite(h):
         margin = min(margin, h / 4)

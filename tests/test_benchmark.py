@@ -3,7 +3,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from lib import benchmark
+from lib import benchmark, rheology
 from tests.test_analysis import bagnold_run
 
 
@@ -48,6 +48,20 @@ def test_a_five_percent_faster_run_is_flagged_as_biased():
     assert out["max_dev"] == pytest.approx(0.05, abs=0.005)
     assert set(out["bias"].split(";")) >= {"vx_mean", "I_D", "vx(y)"}
     assert "D(y)" not in out["bias"] and "nu_bulk" not in out["bias"]
+
+
+def test_a_thin_layer_compares_its_profiles_over_the_central_part():
+    # H = 10: 5 <= y <= H - 5 holds no bin; the one rule (lib.rheology.central_part) keeps the
+    # central half, the same bins flow_point averages, so the L2 distances exist
+    run, _ = bagnold_run(20.0, sr=0.5, dr=3.0, h=10.0)
+    ref = scaled(run, 1.0, seed=1)
+    out = benchmark.compare(scaled(run, 1.05, seed=2), ref)
+    assert out["l2_vx"] == pytest.approx(0.05, rel=1e-6)
+    assert np.isfinite(out["l2_vx_noise"]) and out["l2_vx_noise"] > 0
+    assert out["l2_D"] == pytest.approx(0.0, abs=1e-12)
+    assert "vx(y)" in out["bias"]
+    mask = rheology.central_part(ref.profiles)[2]
+    assert mask.sum() == rheology.flow_point(ref.profiles, 3.0).n_central == 6
 
 
 def test_runs_on_other_bins_are_refused():

@@ -7,7 +7,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from lib import h5schema
+from lib import benchmark, h5schema
 from tests.conftest import ROOT, run_yade
 
 pytestmark = pytest.mark.yade
@@ -42,6 +42,13 @@ def test_sweep_and_report(start, tmp_path):
     md = (tmp_path / "r" / "benchmark.md").read_text()
     assert "| tiny | reference |" in md and "| tiny | coarse | 10000 | 0.15 |" in md
     assert (tmp_path / "r" / "benchmark.png").exists()
+    # a 10 d_s layer has no bin in 5 <= y <= H - 5: the profiles are compared over the central
+    # half (lib.rheology.central_part), so the CI-sized benchmark checks the distances too
+    out = benchmark.compare(h5schema.read_run(tmp_path / "s" / "coarse.h5"),
+                            h5schema.read_run(tmp_path / "s" / "fine.h5"))
+    assert np.isfinite(out["l2_vx"]) and 0 < out["l2_vx"] < 1
+    assert np.isfinite(out["l2_vx_noise"]) and out["l2_vx_noise"] > 0
+    assert out["l2_D"] == 0.0                      # Sr = 0: D(y) = 1 in both
 
 
 def test_straightforward_baseline_runs(tmp_path):
