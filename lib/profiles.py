@@ -13,8 +13,10 @@ where F_c is the force on body 1 of contact c, l_c the branch vector from body 1
 g_ck the fraction of the branch inside slab k (``slabs.segment_fractions``). The velocity
 fluctuations are taken about vbar_k, the *time-averaged* mass-weighted velocity of the slab, so
 the kinetic stress of a steady flow is the Reynolds-like stress of its fluctuations; this is
-exact with running sums: sum m v v - (sum m v)(sum m v) / sum m. P = sigma_yy and tau = sigma_xy
-(paper, eq. 3).
+exact with running sums: sum m v v - (sum m v)(sum m v) / sum m. P = sigma_yy and, because x
+points down the slope and sigma is compressive positive, the down-slope shear stress is
+tau = -sigma_xy (lib.rheology.pressure_shear), so that eq. (3) of the paper reads
+tau = rho g sin(theta) int_y^inf nu dy' > 0.
 
 Samples are kept per frame so that errors come from block averaging (``stats``).
 """
