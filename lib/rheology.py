@@ -19,7 +19,8 @@ from . import stats
 
 __all__ = ["mean_diameter", "weight_above", "flow_height", "shear_rate", "pressure_shear",
            "inertial_number", "local_rheology", "FlowPoint", "central_part", "flow_point",
-           "Collapse", "mono_inertial_at", "ratios_to_mono", "collapse"]
+           "Collapse", "mono_inertial_at", "ratios_to_mono", "collapse", "Balance",
+           "momentum_balance"]
 
 
 def mean_diameter(nu_s, nu_l, dr):
@@ -272,3 +273,48 @@ def collapse(profiles, dr, mono, margin=5.0) -> Collapse:
                     D_lo=float(d.min()) if len(d) else np.nan,
                     D_hi=float(d.max()) if len(d) else np.nan, n=int(len(d)))
 
+
+@dataclasses.dataclass(frozen=True)
+class Balance:
+    """Momentum balance of a steady uniform layer (eq. 3) over a set of bins, rho g d_s.
+
+    dP, dtau: means over the bins of P(y) - P_w(y) and tau(y) - tau_w(y), (P_w, tau_w) the
+    weight of the material above (:func:`weight_above`); 0 in a steady uniform flow.
+    dP_err, dtau_err: their block errors times ``profiles.err_factor`` (NaN without blocks).
+    P_w, tau_w: the means of the weight over the same bins (the scale); n: the bins.
+    """
+
+    dP: float
+    dP_err: float
+    dtau: float
+    dtau_err: float
+    P_w: float
+    tau_w: float
+    n: int
+
+
+def momentum_balance(profiles, theta_deg, mask, sigma=None) -> Balance:
+    """:class:`Balance` of ``profiles`` on a slope of ``theta_deg`` over the bins ``mask`` (n,).
+
+    ``sigma`` (n, 2, 2), default ``profiles.sigma``, is the stress profile checked; each block's
+    stress is shifted by ``sigma - profiles.sigma``, so that a part of the stress (the contact
+    part alone, say) is judged with the errors of the whole.
+    """
+    mask = np.asarray(mask, bool)
+    shift = 0.0 if sigma is None else np.asarray(sigma, float) - profiles.sigma
+
+    def deviation(nu, sig):
+        p, tau = pressure_shear(sig)
+        p_w, tau_w = weight_above(profiles.edges, nu, theta_deg)
+        return np.mean((p - p_w)[mask]), np.mean((tau - tau_w)[mask])
+
+    d_p, d_tau = deviation(profiles.nu, profiles.sigma + shift)
+    err = (np.nan, np.nan)
+    b = profiles.blocks
+    if b is not None and len(b["nu"]) >= 2:
+        per = [deviation(b["nu"][i], b["sigma"][i] + shift) for i in range(len(b["nu"]))]
+        err = stats.block_error(per) * profiles.err_factor
+    p_w, tau_w = weight_above(profiles.edges, profiles.nu, theta_deg)
+    return Balance(dP=float(d_p), dP_err=float(err[0]), dtau=float(d_tau),
+                   dtau_err=float(err[1]), P_w=float(np.mean(p_w[mask])),
+                   tau_w=float(np.mean(tau_w[mask])), n=int(mask.sum()))

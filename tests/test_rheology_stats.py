@@ -73,6 +73,21 @@ def test_pressure_shear_signs():
     assert p[0] == 2.0 and tau[0] == 0.3
 
 
+def test_momentum_balance_of_an_exact_layer_and_of_its_sign_error():
+    from tests.test_analysis import bagnold_run
+    run, _ = bagnold_run(20.0, sr=0.5, dr=3.0)
+    pr = run.profiles
+    mask = pr.y < 25
+    bal = rheology.momentum_balance(pr, 20.0, mask)
+    assert bal.dP == pytest.approx(0.0, abs=1e-12) and bal.dtau == pytest.approx(0.0, abs=1e-12)
+    assert bal.dP_err > 0 and bal.n == 25
+    assert bal.tau_w / bal.P_w == pytest.approx(np.tan(np.radians(20.0)))
+    flipped = pr.sigma * np.array([[1, -1], [-1, 1]])          # tau = +sigma_xy: the sign error
+    bad = rheology.momentum_balance(pr, 20.0, mask, sigma=flipped)
+    assert bad.dtau == pytest.approx(-2 * bal.tau_w) and bad.dP == pytest.approx(0.0, abs=1e-12)
+    assert bad.dtau_err == pytest.approx(bal.dtau_err)         # the whole stress's errors
+
+
 def test_flow_point_of_a_synthetic_bagnold_layer():
     from lib.profiles import Profiles
     h, nu0, th, i_true = 30.0, 0.8, np.radians(20), 0.2

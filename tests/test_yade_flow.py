@@ -1,10 +1,18 @@
-"""A steady flow (marker ``slow``, about 2 minutes): momentum balance of the measured stress.
+"""Momentum balance of the measured stress in a flowing layer (paper, eq. 3).
 
-In a steady uniform flow the time-averaged stress must carry the weight of the material above
-(paper, eq. 3): P = g cos(theta) int_y nu and tau = g sin(theta) int_y nu, so mu* = tan(theta).
-This checks the kinetic and the contact parts of the stress together. Instantaneous contact
-stresses fluctuate strongly and the whole profile moves together, so the comparison is made
-within three block-averaging standard errors (or 2 %).
+In a steady uniform flow the time-averaged stress must carry the weight of the material above:
+P = rho g cos(theta) int_y nu dy' and tau = rho g sin(theta) int_y nu dy', so mu* = tan(theta).
+This checks the kinetic and the contact parts of the stress together, and the sign of tau
+(tau = -sigma_xy, lib.rheology.pressure_shear). Instantaneous contact stresses fluctuate
+strongly and the whole profile moves together, so comparisons are made in block-averaging
+standard errors (widened for the flow's correlation, lib.profiles.widen_errors).
+
+- a short flow (default suite, 15-35 s): a 10 d_s quasi-monodisperse layer at 21 deg, 100 t0
+  averaged after 60 t0, sampled every 0.025 t0. Measured (seed 2): the mean of P - weight over
+  the upper half is -0.2 of its error, of tau - weight over the layer 0.0; the same check on
+  the stress without its kinetic part (about 4 % of P there) gives -4.5, with tau = +sigma_xy
+  -86, so the test also asserts that both of these fail;
+- a longer one (marker ``slow``, about 2 minutes): 300 t0 averaged.
 """
 import numpy as np
 import pytest
@@ -12,11 +20,48 @@ import pytest
 from lib import h5schema, rheology
 from tests.conftest import run_yade
 
-pytestmark = [pytest.mark.yade, pytest.mark.slow]
+pytestmark = pytest.mark.yade
+
+SHORT = dict(Sr=0, H=10, L=20, theta=21, kn=2e4, detectSteady=0, tEnd=160, tAvg=100,
+             sampleEvery=0.025, seed=2)
+#: z-score (deviation over its error) beyond which the balance counts as broken
+Z = 3.0
+
+
+def test_short_flow_stress_carries_the_weight_and_would_catch_a_wrong_stress(tmp_path):
+    out = tmp_path / "short.h5"
+    res = run_yade("yade_scripts/chute.py", *[f"{k}={v}" for k, v in SHORT.items()], f"out={out}")
+    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
+    run = h5schema.read_run(out)
+    pr, theta = run.profiles, SHORT["theta"]
+    h = run.attrs["H_measured"]
+    inside = pr.edges[1:] <= h - 1                   # bins a grain diameter below the surface
+    top = inside & (pr.y >= h / 2)                   # where the kinetic part is largest
+    assert inside.sum() >= 8 and top.sum() >= 3
+    assert np.all(np.diff(pr.vx[inside]) > 0)       # sheared, faster towards the surface
+    # bin by bin (eq. 3), within Z standard errors
+    p, tau = rheology.pressure_shear(pr.sigma)
+    p_w, tau_w = rheology.weight_above(pr.edges, pr.nu, theta)
+    p_err = pr.sigma_err[:, 1, 1]
+    tau_err = np.hypot(pr.sigma_err[:, 0, 1], pr.sigma_err[:, 1, 0]) / 2
+    assert np.all(np.abs(p - p_w)[inside] <= Z * p_err[inside])
+    assert np.all(np.abs(tau - tau_w)[inside] <= Z * tau_err[inside])
+    # averaged over bins, with the errors of that average from the blocks
+    bal = rheology.momentum_balance(pr, theta, inside)
+    assert abs(bal.dP) <= Z * bal.dP_err and abs(bal.dtau) <= Z * bal.dtau_err
+    assert rheology.momentum_balance(pr, theta, top).dP == pytest.approx(0.0, abs=Z * bal.dP_err)
+    # the same checks fail on a wrong stress: without its kinetic part, or with tau = +sigma_xy
+    no_kin = rheology.momentum_balance(pr, theta, top, sigma=pr.sigma - pr.sigma_kin)
+    assert no_kin.dP < -Z * no_kin.dP_err
+    flipped = pr.sigma * np.array([[1, -1], [-1, 1]])
+    wrong_sign = rheology.momentum_balance(pr, theta, inside, sigma=flipped)
+    assert wrong_sign.dtau < -Z * wrong_sign.dtau_err
+
 
 FLOW = dict(Sr=0, H=10, L=20, theta=21, kn=2e4, detectSteady=0, tEnd=400, tAvg=300, sampleEvery=0.1, seed=2)
 
 
+@pytest.mark.slow
 def test_steady_flow_stress_carries_the_weight(tmp_path):
     out = tmp_path / "flow.h5"
     res = run_yade("yade_scripts/chute.py", *[f"{k}={v}" for k, v in FLOW.items()], f"out={out}")
