@@ -1,23 +1,44 @@
+"""The docs say what the code does: the generated reference is current, the README is a short
+entry point whose links resolve, and CI runs the command the README gives."""
 import os
+import re
 import subprocess
+import types
 
 from tests.conftest import ROOT
-from tools.readme_tables import tables
+from tools import reference
 
 
-def test_readme_tables_are_current():
-    readme = open(os.path.join(ROOT, "README.md")).read()
-    assert tables() in readme, "README tables are stale: paste `python3 tools/readme_tables.py`"
+def read(*path):
+    return open(os.path.join(ROOT, *path)).read()
+
+
+def test_reference_is_the_generators_output():
+    assert read("docs", "reference.md") == reference.render(), \
+        "docs/reference.md is stale: run `python3 tools/reference.py --write`"
+
+
+def test_reference_picks_up_every_schema_table():
+    # a table added to lib/h5schema.py (say /summary) appears without touching the generator
+    fake = types.SimpleNamespace(SCHEMA_VERSION=9, DATASETS={"profiles/y": ("n", "d_s", "bins")},
+                                 SUMMARY_DATASETS={"summary/I_D": ("", "1", "<I_D> (eq. 6)")},
+                                 FINAL={"final/pos": ("N,2", "d_s", "grain centres")},
+                                 ATTRS={"t_new": ("t0", "a new attribute")})
+    text = reference.render(fake)
+    for line in ("| `/summary/I_D` | scalar | 1 | <I_D> (eq. 6) |", "| `/final/pos` | N,2 | d_s |",
+                 "| `t_new` | t0 | a new attribute |", "(`h5schema.SUMMARY_DATASETS`)"):
+        assert line in text
+    names = [n for n, _ in reference.schema_tables()]
+    assert {"DATASETS", "DERIVED", "RAMP_DATASETS"} <= set(names)
 
 
 def test_ci_runs_the_readme_test_command():
-    ci = open(os.path.join(ROOT, ".ci", "run")).read()
-    readme = open(os.path.join(ROOT, "README.md")).read()
-    assert "./run_tests" in ci and "./run_tests" in readme
+    ci = read(".ci", "run")
+    assert "./run_tests" in ci and "./run_tests" in read("README.md")
 
 
 def test_every_script_compiles():
-    for folder in ("lib", "yade_scripts", "analysis", "tools", "tests"):
+    for folder in ("lib", "yade_scripts", "analysis", "tools", "tests", "benchmarks"):
         for name in os.listdir(os.path.join(ROOT, folder)):
             if name.endswith(".py"):
                 subprocess.run(["/usr/bin/python3", "-m", "py_compile",

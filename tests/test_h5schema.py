@@ -59,9 +59,42 @@ def test_run_without_profiles(tmp_path):
     assert h5schema.read_run(tmp_path / "f.h5").profiles is None
 
 
-def test_schema_is_documented_in_module_docstring():
-    for path in h5schema.DATASETS:
-        assert "/" + path in h5schema.__doc__
+def _datasets(path):
+    """{path without the leading /: units attribute} of every dataset in an HDF5 file."""
+    found = {}
+    with h5py.File(path) as f:
+        f.visititems(lambda name, obj: found.update({name: obj.attrs.get("units")})
+                     if isinstance(obj, h5py.Dataset) else None)
+    return found
+
+
+def _declared():
+    """{path: unit} over every dataset table lib/h5schema.py declares and docs/reference.md lists
+    (DATASETS, RAMP_DATASETS, FINAL, the /summary scalars and any table added later)."""
+    from tools.reference import dataset_tables
+    return {k: v[1] for _, table in dataset_tables() for k, v in table.items()}
+
+
+def test_every_dataset_written_is_declared_with_its_unit(tmp_path):
+    # the file a writer produces, against the schema the reference is generated from
+    from lib import summary
+    from tests.test_results import _start
+    run = make_run()
+    run.summary = dict(summary.flow_summary(run), error_model=summary.ERROR_MODEL)
+    run.final = _start(np.random.default_rng(1))
+    h5schema.write_run(tmp_path / "run.h5", run)
+    pts = {k.split("/")[1]: np.arange(3.0) for k in h5schema.RAMP_DATASETS}
+    h5schema.write_ramp(tmp_path / "ramp.h5", {"status": "complete"}, pts)
+    declared = _declared()
+    for name in ("run.h5", "ramp.h5"):
+        written = _datasets(tmp_path / name)
+        undeclared = sorted(set(written) - set(declared))
+        assert not undeclared, f"{name}: datasets missing from lib/h5schema.py: {undeclared}"
+        assert written == {k: declared[k] for k in written}
+    run_paths = set(_datasets(tmp_path / "run.h5"))
+    missing = sorted(k for k in declared if not k.startswith("ramp/") and k not in run_paths)
+    assert not missing, f"declared but not written: {missing}"
+    assert set(_datasets(tmp_path / "ramp.h5")) == set(h5schema.RAMP_DATASETS)
 
 
 def test_no_parameter_shares_a_name_with_a_derived_attribute():
