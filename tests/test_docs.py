@@ -32,6 +32,35 @@ def test_reference_picks_up_every_schema_table():
     assert {"DATASETS", "DERIVED", "RAMP_DATASETS"} <= set(names)
 
 
+def test_readme_is_short_and_starts_with_the_two_commands():
+    lines = read("README.md").splitlines()
+    assert len(lines) <= 150
+    top = "\n".join(lines[:25])
+    assert "./run_main" in top and "./run_tests" in top
+
+
+def test_readme_holds_no_results():
+    # results live in docs/study.md (generated) and docs/benchmark.md: no measured value with an
+    # error bar is copied by hand into the README
+    text = read("README.md")
+    assert not re.search(r"±|\+-|\+/-", text)
+    assert "docs/study.md" in text and "docs/benchmark.md" in text
+
+
+def test_every_relative_link_of_the_docs_resolves():
+    docs = ["README.md"] + [os.path.join("docs", f) for f in os.listdir(os.path.join(ROOT, "docs"))
+                            if f.endswith(".md")]
+    missing = []
+    for doc in docs:
+        for target in re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", read(doc)):
+            if "://" in target:
+                continue
+            path = os.path.normpath(os.path.join(ROOT, os.path.dirname(doc), target))
+            if not os.path.exists(path) and not target.endswith("cluster.md"):
+                missing.append(f"{doc} -> {target}")
+    assert not missing
+
+
 def test_ci_runs_the_readme_test_command():
     ci = read(".ci", "run")
     assert "./run_tests" in ci and "./run_tests" in read("README.md")
