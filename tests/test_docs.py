@@ -47,17 +47,29 @@ def test_readme_holds_no_results():
     assert "docs/study.md" in text and "docs/benchmark.md" in text
 
 
-def test_every_relative_link_of_the_docs_resolves():
-    docs = ["README.md"] + [os.path.join("docs", f) for f in os.listdir(os.path.join(ROOT, "docs"))
-                            if f.endswith(".md")]
+#: the hand-written entry points; docs/study.md is generated and checked by test_study_docs
+DOCS = ["README.md", "docs/method.md", "docs/reference.md", "docs/benchmark.md",
+        "docs/benchmark/stress.md", "docs/benchmark/dtlong.md"]
+#: top-level folders whose files a doc may name in backticks (`docs/...`, `benchmarks/...`)
+FOLDERS = ("docs/", "lib/", "analysis/", "campaigns/", "benchmarks/", "yade_scripts/", "tools/",
+           "tests/")
+
+
+def test_every_link_and_named_file_of_the_docs_exists():
     missing = []
-    for doc in docs:
-        for target in re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", read(doc)):
-            if "://" in target:
+    for doc in DOCS:
+        text = read(doc)
+        for target in re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", text):
+            if "://" in target or target.endswith("cluster.md"):   # docs/cluster.md: SLURM branch
                 continue
-            path = os.path.normpath(os.path.join(ROOT, os.path.dirname(doc), target))
-            if not os.path.exists(path) and not target.endswith("cluster.md"):
+            if not os.path.exists(os.path.join(ROOT, os.path.dirname(doc), target)):
                 missing.append(f"{doc} -> {target}")
+        for name in re.findall(r"`((?:%s)[^`\s*<>?]+)`" % "|".join(FOLDERS), text):
+            name = name.rstrip(".,:;")
+            if name.endswith("cluster.md") or name.startswith("campaigns/results/"):
+                continue                     # results are data a campaign brings (campaigns/keep)
+            if not os.path.exists(os.path.join(ROOT, name)):
+                missing.append(f"{doc} names {name}")
     assert not missing
 
 
