@@ -60,22 +60,23 @@ def test_run_without_profiles(tmp_path):
 
 
 def _datasets(path):
-    """{path without the leading /: units attribute} of every dataset in an HDF5 file."""
+    """{path without the leading /: (units, meaning) attributes} of every dataset of a file."""
     found = {}
     with h5py.File(path) as f:
-        f.visititems(lambda name, obj: found.update({name: obj.attrs.get("units")})
-                     if isinstance(obj, h5py.Dataset) else None)
+        f.visititems(lambda name, obj: found.update(
+            {name: (obj.attrs.get("units"), obj.attrs.get("meaning"))})
+            if isinstance(obj, h5py.Dataset) else None)
     return found
 
 
 def _declared():
-    """{path: unit} over every dataset table lib/h5schema.py declares and docs/reference.md lists
+    """{path: (unit, meaning)} over every dataset table lib/h5schema.py declares and docs/reference.md lists
     (DATASETS, RAMP_DATASETS, FINAL, the /summary scalars and any table added later)."""
     from tools.reference import dataset_tables
-    return {k: v[1] for _, table in dataset_tables() for k, v in table.items()}
+    return {k: v[1:] for _, table in dataset_tables() for k, v in table.items()}
 
 
-def test_every_dataset_written_is_declared_with_its_unit(tmp_path):
+def test_every_dataset_written_is_declared_with_its_unit_and_meaning(tmp_path):
     # the file a writer produces, against the schema the reference is generated from
     from lib import summary
     from tests.test_results import _start

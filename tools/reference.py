@@ -46,9 +46,10 @@ dimensionless. What the quantities mean physically: [method.md](method.md).
 
 FILES = """Every parameter is also a root attribute of a chute result under its own name, next to
 `status` (`complete` or `failed: <reason>`), `steady` (`steady`, `not steady`, `stopped`,
-`unknown`) and `schema_version` (this reader: {version}). Every dataset carries `units` and
+`unknown`) and `schema_version` (this writer: {version}; `read_run` reads {readable}). Every dataset carries `units` and
 `meaning` attributes. `lib.h5schema.read_run(path)` returns the attributes, a
-`lib.profiles.Profiles` and the time series; `write_run` is the only writer (a temporary file,
+`lib.profiles.Profiles`, the time series, the flow summary and the final configuration;
+`write_run` is the only writer (a temporary file,
 then `os.replace`). A campaign's `summary.h5` (`campaigns/aggregate`, `h5schema.write_table`)
 holds instead a group `/table`, one dataset per column of `summary.csv`.
 """
@@ -66,7 +67,7 @@ def schema_tables(module=h5schema):
     """[(name, {key: tuple of text})] of the module's schema tables, in definition order."""
     found = []
     for name, value in vars(module).items():
-        if (name.isupper() and isinstance(value, dict) and value
+        if (name.isupper() and not name.startswith("_") and isinstance(value, dict) and value
                 and all(isinstance(v, tuple) and all(isinstance(x, str) for x in v)
                         for v in value.values())):
             found.append((name, value))
@@ -111,7 +112,9 @@ def render(module=h5schema):
              "\n", params.markdown_table(params.SPEC), "",
              "## Parameters of a θ ramp (`yade_scripts/ramp.py`)\n",
              params.markdown_table(params.RAMP_SPEC), "",
-             "## Result files (`lib/h5schema.py`)\n", FILES.format(version=module.SCHEMA_VERSION)]
+             "## Result files (`lib/h5schema.py`)\n", FILES.format(
+                 version=module.SCHEMA_VERSION,
+                 readable=", ".join(map(str, getattr(module, "READABLE_VERSIONS", (module.SCHEMA_VERSION,)))))]
     for name, table in schema_tables(module):
         caption = CAPTIONS.get(name) or comments.get(name) or name
         parts += [f"### {caption} (`h5schema.{name}`)\n", _table(name, table), ""]
