@@ -306,7 +306,7 @@ def main(argv=None):
     ap.add_argument("--check", action="store_true", help="write nothing; exit 1 if stale")
     a = ap.parse_args(argv)
     for d in a.results:
-        if not os.path.isdir(d):
+        if not os.path.isdir(d) and a.results is not DEFAULT_RESULTS:
             print(f"study_docs: results folder {d!r} does not exist", file=sys.stderr)
             return 2
     gen = blocks(a.results)
