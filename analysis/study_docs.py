@@ -38,7 +38,7 @@ PAPER_DR, PAPER_SR = (2, 3, 4, 6, 8), (0.25, 0.5, 0.75)
 THETA = 17.0
 
 
-def pm(x, e, digits=3):
+def pm(x, e, digits=2):
     """'x ± e' with ``digits`` significant figures on the error's scale; '–' for NaN."""
     if x is None or not math.isfinite(x):
         return "–"
@@ -152,14 +152,18 @@ def claims_table(by_key):
         {k: v[0] < 0.05 and abs(v[1] / v[2] - 1) < 0.02 for k, v in wb.items() if k != (1.0, 0.0)})
     sh = {k: claims.shear_ratio(r.profiles, k[0]) for k, r in bi.items()}
     row("(v) the shear rate is lower in the large-grain layer, by about D_r (Bagnold)",
-        "(γ̇/√P) small layer over large layer, against their 𝒟 ratio",
-        [f"{name(k)}: {v[0]:.2f} vs {v[1]:.2f}" for k, v in sh.items() if math.isfinite(v[0])],
-        {k: abs(v[0] / v[1] - 1) < 0.3 for k, v in sh.items() if math.isfinite(v[0])})
+        "(γ̇/√P) small layer over large layer; D_r; the layers' 𝒟 ratio",
+        [f"{name(k)}: {v[0]:.2f}; {k[0]:g}; {v[1]:.2f}" for k, v in sh.items() if math.isfinite(v[0])],
+        {k: abs(v[0] / k[0] - 1) < 0.3 for k, v in sh.items() if math.isfinite(v[0])})
     bs = {k: claims.basal_shear(r.profiles) for k, r in by_key.items()}
+    mono_bs = bs.get((1.0, 0.0))
     row("(vi) S_r ≥ ¾ and D_r ≥ 4: strong rise of γ̇ near the bed (sliding)",
-        "γ̇ in the lowest 3 d_s over γ̇ of the central part (mono for scale)",
-        [f"{'mono' if k == (1.0, 0.0) else name(k)}: {v:.2f}" for k, v in bs.items()],
-        {k: (v > 2) == (k[1] >= 0.75 and k[0] >= 4) for k, v in bs.items() if k != (1.0, 0.0)})
+        "γ̇ in the lowest 3 d_s over γ̇ of the central part, and over the same ratio of the "
+        "quasi-monodisperse layer (strong: more than twice)",
+        [f"{'mono' if k == (1.0, 0.0) else name(k)}: {v:.2f}"
+         + (f", {v / mono_bs:.2f}" if mono_bs and k != (1.0, 0.0) else "") for k, v in bs.items()],
+        {k: (v / mono_bs > 2) == (k[1] >= 0.75 and k[0] >= 4) for k, v in bs.items()
+         if k != (1.0, 0.0) and mono_bs})
     if mono is not None:
         col = {}
         for k, r in bi.items():             # ratio errors through the error model (lib.errors)
