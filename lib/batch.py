@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 import os
 
-from . import params
+from . import contact, params
 
 __all__ = ["read_table", "job_params", "job_name", "write_table", "differing_params"]
 
@@ -27,6 +27,9 @@ def read_table(path):
                 continue
             cells = text.split()
             if header is None:
+                twice = sorted({c for c in cells if cells.count(c) > 1})
+                if twice:
+                    raise ValueError(f"{path}:{number}: column(s) {', '.join(twice)} given twice")
                 header = cells
                 continue
             if len(cells) != len(header):
@@ -46,7 +49,10 @@ def read_table(path):
 
 
 def job_params(row):
-    """Validated chute parameters of one table row (``!`` columns and ``description`` ignored)."""
+    """Validated chute parameters of one table row (``!`` columns and ``description`` ignored):
+    every range and relation of lib.params.validate, and the contact calibration
+    (lib.contact.calibrate: e must be reachable at dtFrac), so that a table is refused before
+    any of its jobs starts, as chute.py would refuse the row."""
     values = {}
     for col, text in row.items():
         if col.startswith("!") or col == "description" or text == "*":
@@ -55,7 +61,9 @@ def job_params(row):
             values[col] = eval(text, dict(math.__dict__))     # as yade.utils.readParamsFromTable
         except Exception as err:
             raise params.ParamError(f"{col}={text!r} cannot be evaluated: {err}") from None
-    return params.validate(params.defaults(values))
+    p = params.validate(params.defaults(values))
+    contact.checked_calibration(p["e"], p["kn"], p["ktkn"], p["dtFrac"], p["Dr"])
+    return p
 
 
 def job_name(row, p):

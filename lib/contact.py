@@ -24,14 +24,18 @@ infinite mass, so a grain-bed collision has m_eff = m_grain.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
 from scipy.linalg import expm
 from scipy.optimize import brentq
 
+from .params import ParamError
+
 __all__ = ["disk_mass", "reduced_mass", "zeta_paper", "collide_exact", "collide_discrete",
-           "restitution_over_phases", "calibrate", "Calibration", "PAIR_KINDS", "pair_masses"]
+           "restitution_over_phases", "calibrate", "Calibration", "PAIR_KINDS", "pair_masses",
+           "CalibrationError", "calibration_limits", "checked_calibration"]
 
 #: Entry phases used when averaging the discrete restitution over where a contact begins.
 N_PHASES = 64
@@ -148,6 +152,14 @@ class Calibration:
     e_max: dict
 
 
+class CalibrationError(ParamError):
+    """``e`` cannot be calibrated at ``dtFrac``; the message gives both calibratable ranges."""
+
+
+#: largest damping tried, in units of the critical damping 2 sqrt(kn m_eff) of the pair
+CN_MAX_OVER_CRITICAL = 20.0
+
+
 def calibrate(e, kn, ktkn, dt_frac, dr, tol=1e-4):
     """Damping cn giving a phase-averaged small-small restitution ``e`` at the run's own dt.
 
@@ -156,14 +168,75 @@ def calibrate(e, kn, ktkn, dt_frac, dr, tol=1e-4):
     3. cn: root of mean_phase(e_discrete(cn)) = e, started from cn_exact.
     All four pair kinds are then evaluated with that cn (as in the paper, where zeta is fixed by
     the small grains, restitution differs between pair kinds).
+
+    Raises :class:`CalibrationError` naming e and dtFrac, their values and the ranges in which
+    they can be calibrated (:func:`calibration_limits`) when no cn gives ``e``.
     """
+    try:
+        return _calibrate(e, kn, ktkn, dt_frac, dr, tol)
+    except (ValueError, RuntimeError):
+        pass
+    e_lo, dt_hi = calibration_limits(e, dt_frac, kn, dr)
+    if dt_hi is None:
+        floor = calibration_limits(e, dt_frac, kn, dr, floor_only=True)[0]
+        raise CalibrationError(
+            f"e={e:g} is outside [{floor:.3g}, 1), the restitutions this contact law reaches "
+            f"(damping up to {CN_MAX_OVER_CRITICAL:g} times critical); at dtFrac={dt_frac:g}, "
+            f"e must be in [{e_lo:.3g}, 1)")
+    raise CalibrationError(
+        f"e={e:g} at dtFrac={dt_frac:g} cannot be calibrated (the damping needed makes the "
+        f"explicit step unstable): at dtFrac={dt_frac:g}, e must be in [{e_lo:.3g}, 1); "
+        f"for e={e:g}, dtFrac must be in (0, {dt_hi:.3g}]")
+
+
+def calibration_limits(e, dt_frac, kn=1e5, dr=1.0, floor_only=False):
+    """(e_min, dtFrac_max): the least restitution calibratable at ``dt_frac``, and the largest
+    dtFrac at which ``e`` is calibratable (None if at none: e below the continuous-time floor).
+
+    Both depend on (e, dtFrac) alone (kn and the mass drop out in reduced variables); found by
+    bisection to 1e-3 relative, a second or so: used for refusals only. ``floor_only`` returns
+    (the continuous-time floor of e, None).
+    """
+    m_ss = reduced_mass(*pair_masses("small-small", dr))
+    floor = collide_exact(kn, CN_MAX_OVER_CRITICAL * 2 * math.sqrt(kn * m_ss), m_ss)[0]
+    if floor_only:
+        return floor, None
+
+    def feasible(e_, dt_frac_):
+        try:
+            _calibrate(e_, kn, 0.5, dt_frac_, dr, 1e-2)
+            return True
+        except (ValueError, RuntimeError):
+            return False
+
+    lo, hi = math.log(floor * (1 + 1e-6)), math.log(1 - 1e-9)      # bisection in log e
+    while hi - lo > 1e-3:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if feasible(math.exp(mid), dt_frac) else (mid, hi)
+    e_min = math.exp(hi)
+    if e <= floor:
+        return e_min, None
+    lo, hi = 0.0, 1.0
+    while hi - lo > 1e-3 * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if feasible(e, mid) else (lo, mid)
+    return e_min, lo
+
+
+@functools.lru_cache(maxsize=256)
+def checked_calibration(e, kn, ktkn, dt_frac, dr):
+    """:func:`calibrate`, cached: a campaign table checks every row before any job runs."""
+    return calibrate(e, kn, ktkn, dt_frac, dr)
+
+
+def _calibrate(e, kn, ktkn, dt_frac, dr, tol):
     m_ss = reduced_mass(*pair_masses("small-small", dr))
     cn_crit = 2 * math.sqrt(kn * m_ss)                      # critical damping of the pair
 
     def miss_exact(cn):
         return collide_exact(kn, cn, m_ss)[0] - e
 
-    cn_exact = brentq(miss_exact, 0.0, 20 * cn_crit, xtol=1e-12 * cn_crit)
+    cn_exact = brentq(miss_exact, 0.0, CN_MAX_OVER_CRITICAL * cn_crit, xtol=1e-12 * cn_crit)
     t_c = collide_exact(kn, cn_exact, m_ss)[1]
     dt = dt_frac * t_c
 

@@ -214,14 +214,18 @@ def main_job_start(given: dict) -> list:
 
 def parse_cli(argv, spec=SPEC) -> dict:
     """``["theta=22", "out=a.h5"]`` -> ``{"theta": 22, "out": "a.h5"}``; unknown names are kept
-    so that :func:`validate` reports them together with the known ones."""
-    over = {}
+    so that :func:`validate` reports them together with the known ones. A name given twice
+    (``theta=20 theta=25``) is refused."""
+    over, given = {}, {}
     for arg in argv:
         if "=" not in arg:
             raise ParamError(f"argument {arg!r} is not of the form NAME=VALUE; known names: "
                              + ", ".join(_BY_NAME))
         name, text = arg.split("=", 1)
         name = name.strip()
+        if name in given:           # the last one would win without a word
+            raise ParamError(f"{name} is given twice ({given[name]}, {arg}): give it once")
+        given[name] = arg
         known = {s.name: s for s in spec}.get(name)
         over[name] = text if known is None or known.kind is str else _parse_number(name, text)
     return over

@@ -70,6 +70,21 @@ def test_bad_row_is_refused_before_anything_runs(tmp_path):
     assert not (tmp_path / "c").exists()
 
 
+@pytest.mark.parametrize("text, words", [
+    ("e dtFrac\n0.1 0.1\n1e-6 0.1\n", ["bad.table:3", "e=1e-06 is outside", "at dtFrac=0.1"]),
+    ("theta theta\n20 25\n", ["bad.table:1", "theta given twice"]),
+])
+def test_rows_are_checked_with_the_calibration_before_any_job(tmp_path, text, words):
+    t = tmp_path / "bad.table"
+    t.write_text(text)
+    res = campaign(t, tmp_path / "c")
+    assert res.returncode == 2, res.stdout + res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1
+    for w in words:
+        assert w in res.stderr
+    assert not (tmp_path / "c").exists()
+
+
 def test_differing_params_sees_changed_defaults():
     from lib import params
     p = params.validate(params.defaults({"detectSteady": 1, "tEnd": 1000}))

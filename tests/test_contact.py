@@ -48,3 +48,27 @@ def test_pair_masses():
     m1, m2 = contact.pair_masses("small-large", 8.0)
     assert m2 / m1 == pytest.approx(64.0)          # 2D disks: mass ~ d^2
     assert contact.reduced_mass(*contact.pair_masses("grain-bed", 3.0)) == pytest.approx(m1)
+
+
+@pytest.mark.parametrize("e, dt_frac, words", [
+    # below what any damping reaches: e named with its range, and the range at this dtFrac
+    (1e-6, 0.1, ["e=1e-06 is outside [0.00062, 1)", "at dtFrac=0.1, e must be in [0.033, 1)"]),
+    # reachable with a smaller step: both ranges (README: e = 0.1 up to dtFrac = 0.153)
+    (0.1, 0.29, ["e=0.1 at dtFrac=0.29 cannot be calibrated", "e must be in [0.298, 1)",
+                 "for e=0.1, dtFrac must be in (0, 0.153]"]),
+])
+def test_an_uncalibratable_restitution_names_e_dtfrac_and_their_ranges(e, dt_frac, words):
+    with pytest.raises(contact.CalibrationError) as err:
+        contact.calibrate(e, 1e5, 0.5, dt_frac, 3.0)
+    for w in words:
+        assert w in str(err.value)
+    assert "different signs" not in str(err.value)
+
+
+def test_calibration_limits_are_where_calibration_starts_to_fail():
+    e_min, dt_max = contact.calibration_limits(0.05, 0.1)
+    contact.calibrate(0.05, 1e5, 0.5, 0.999 * dt_max, 1.0)
+    with pytest.raises(contact.CalibrationError):
+        contact.calibrate(0.05, 1e5, 0.5, 1.01 * dt_max, 1.0)
+    contact.calibrate(1.01 * e_min, 1e5, 0.5, 0.1, 1.0)
+    assert dt_max == pytest.approx(0.115, abs=0.002)          # README: e = 0.05 up to 0.115

@@ -88,3 +88,8 @@ def test_the_main_job_starts_graded_unless_told_otherwise(given, start):
     assert params.main_job_start(given) == start
     params.validate(params.defaults(params.parse_cli(
         [f"{k}={v}" for k, v in given.items()] + start)))          # never a conflict
+
+
+def test_a_parameter_given_twice_is_refused():
+    with pytest.raises(ParamError, match=r"theta is given twice \(theta=20, theta=25\)"):
+        params.parse_cli(["theta=20", "Dr=2", "theta=25"])
