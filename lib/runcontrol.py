@@ -3,7 +3,10 @@
 - ``hold_lock``: chute.py and ramp.py hold ``<out>.lock`` for their whole life, so two
   processes never run, checkpoint and write one result (a campaign job and a hand-started run
   of the same name, say). ``fcntl.flock`` locks belong to the open file: the kernel drops them
-  when the process ends, also on kill -9, so a stale lock file is harmless and is left in place.
+  when the process ends, also on kill -9, so a stale lock file (left by a kill) is harmless.
+  ``release_lock`` removes the file on every ordinary exit, refusals included; a holder checks
+  after locking that the path still names the file it locked, so removing it cannot let two
+  processes in.
 - ``stop_on_signal``: SIGTERM or SIGINT (kill, Ctrl-C, the end of a session) only set a flag,
   which the run checks between its chunks to save what it has and exit; a second signal kills.
 """
@@ -14,22 +17,44 @@ import os
 import signal
 import sys
 
-__all__ = ["hold_lock", "stop_on_signal"]
+__all__ = ["hold_lock", "release_lock", "stop_on_signal"]
 
 _HELD = []          # open lock files: kept referenced until the process ends
 
 
 def hold_lock(out):
-    """Take the lock on ``out``.lock for the rest of the process, or raise OSError saying that
-    another process holds it. Creates the directory of ``out`` if needed."""
+    """Take the lock on ``out``.lock for the rest of the process (or until :func:`release_lock`),
+    or raise OSError saying that another process holds it. Creates the directory of ``out`` if
+    needed."""
     os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
-    f = open(out + ".lock", "a")
-    try:
-        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
+    path = out + ".lock"
+    while True:
+        f = open(path, "a")
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            f.close()
+            raise OSError(f"out={out} is being run by another process ({path} is held)") from None
+        try:
+            same = os.stat(path).st_ino == os.fstat(f.fileno()).st_ino
+        except FileNotFoundError:       # its holder removed it between our open and flock
+            same = False
+        if same:
+            break
         f.close()
-        raise OSError(f"out={out} is being run by another process ({out}.lock is held)") from None
-    _HELD.append(f)
+    _HELD.append((path, f))
+
+
+def release_lock(out):
+    """Remove and unlock ``out``.lock if this process holds it (no-op otherwise)."""
+    path = out + ".lock"
+    for held in [h for h in _HELD if h[0] == path]:
+        _HELD.remove(held)
+        try:
+            os.remove(path)             # while still locked: a newcomer sees no file or a new one
+        except FileNotFoundError:
+            pass
+        held[1].close()
 
 
 def stop_on_signal(run, who):

@@ -1,0 +1,350 @@
+"""The files of one chute run, as pure functions: where the result goes, what is already there,
+where a run starts from, its checkpoints, and the result itself (numpy/h5py only, no YADE).
+
+Next to the result ``<stem>.h5`` (lib.h5schema) a run keeps, while it is unfinished, the
+checkpoint of :class:`Checkpoints`: the newest sidecar ``<stem>.ckpt.npz`` and the one before
+it ``<stem>.ckpt-prev.npz``, each naming its scene ``<stem>.ckpt-<iter>.yade.gz`` by its file
+name only, so that a run folder can be moved and resumed. A damaged newest checkpoint (a kill
+mid-write cannot make one, a full disk or a copy can) falls back to the previous one.
+
+The run's life, as chute.py follows it:
+
+1. :func:`check_out` (the place), :func:`existing` (a result or checkpoint already there),
+   :func:`start_of_init` (``init=``): refusals before anything is built;
+2. checkpoints while running (:meth:`Checkpoints.commit`);
+3. at the end a checkpoint marked ``finished`` (the whole record), then :func:`write_result`,
+   then the final scene, then the checkpoint is removed. A failed write leaves the finished
+   checkpoint, from which ``resume=1`` writes the result without simulating again.
+"""
+from __future__ import annotations
+
+import dataclasses
+import errno
+import gzip
+import json
+import math
+import os
+import subprocess
+import tempfile
+import zlib
+
+import numpy as np
+
+from . import batch, contact, h5schema, inputs, params, rheology, summary
+from .profiles import ProfileAccumulator
+
+__all__ = ["check_out", "existing", "start_of_init", "Checkpoints", "Saved", "resume_conflicts",
+           "assemble", "write_result", "git_commit", "WriteFailure", "FAIL_WRITE_ENV",
+           "checked_params"]
+
+#: set to anything in the environment, the result writer fails as a full disk would (tests)
+FAIL_WRITE_ENV = "CHUTE_FAIL_WRITE"
+
+
+class WriteFailure(OSError):
+    """The result could not be written (the message says where and why)."""
+
+
+def checked_params(values: dict):
+    """(validated parameters, lib.contact.Calibration): every refusal of lib.params.validate and
+    of the calibration, as a campaign table row gets them (lib.batch.job_params)."""
+    p = params.validate(values)
+    cal = contact.checked_calibration(p["e"], p["kn"], p["ktkn"], p["dtFrac"], p["Dr"])
+    return p, cal
+
+
+# --- 1. before anything is built
+def check_out(out, what="out"):
+    """Refuse (ParamError) a result path the run could not write at its end: a directory, a
+    folder that is missing and cannot be made, a place where no file can be created. A missing
+    folder that can be made is made (as ``runs/`` on a first run). Side files (final scene,
+    checkpoint) must not be directories either."""
+    for path in (out, h5schema.final_scene(out), h5schema.checkpoint_sidecar(out)):
+        if os.path.isdir(path):
+            raise params.ParamError(f"{what}={out}: {path} is a directory, not a file")
+    folder = os.path.dirname(os.path.abspath(out))
+    up = folder
+    while not os.path.exists(up):
+        up = os.path.dirname(up)
+    if not os.path.isdir(up):
+        raise params.ParamError(f"{what}={out}: its folder cannot be made, {up} is a file")
+    try:
+        os.makedirs(folder, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".probe-", dir=folder)
+        os.close(fd)
+        os.remove(probe)
+    except OSError as err:
+        raise params.ParamError(f"{what}={out}: cannot write in {folder} "
+                                f"({err.strerror or err})") from None
+
+
+def existing(out, p, ckpts):
+    """What is already at ``out`` for a run of parameters ``p``: None to go on (nothing there,
+    or overwrite=1, or a checkpoint to resume), 'complete' when resume=1 finds the same run
+    complete (nothing to do); raises ParamError otherwise, saying what to pass."""
+    if os.path.exists(out) and not p["overwrite"]:
+        differs = {}
+        try:
+            attrs = h5schema.read_run(out).attrs
+            status = str(attrs.get("status", "unknown"))
+            differs = batch.differing_params(attrs, p)
+        except (OSError, ValueError, KeyError):
+            status = "not a readable result"
+        if p["resume"] and status == "complete" and differs:
+            # same name, other physics: a default changed since it was made
+            raise params.ParamError(f"out={out} is complete but was made with other "
+                                    f"parameters (in it, now): {differs}; pass overwrite=1 "
+                                    f"or another out")
+        if p["resume"] and status == "complete":
+            return "complete"
+        raise params.ParamError(f"out={out} exists ({status}); pass overwrite=1 to replace it")
+    if ckpts.exists() and not (p["resume"] or p["overwrite"]):
+        raise params.ParamError(f"a checkpoint of this run exists ({ckpts.side}); pass resume=1 "
+                                f"to continue it or overwrite=1 to start again")
+    return None
+
+
+def start_of_init(p):
+    """The start of a run with ``init=`` (after resume=1: None, the checkpoint decides):
+    ('arrays', lib.scene.Start) from a schema-2 result, ('scene', path) of a schema-1 result's
+    final YADE scene, or None without init. Refuses (ParamError naming init=) a file that is
+    missing, not HDF5, truncated, not a complete run, or one with other grains."""
+    if not p["init"] or p["resume"]:
+        return None
+    run = read_result(p["init"], "init")
+    params.check_init(p, run.attrs)
+    if run.final is not None:
+        return "arrays", run.final
+    scene = h5schema.final_scene(p["init"])
+    if not os.path.exists(scene):
+        raise params.ParamError(f"init={p['init']}: it holds no final configuration (schema 1) "
+                                f"and its final scene {scene} is missing")
+    return "scene", scene
+
+
+def read_result(path, what):
+    """h5schema.read_run(path), or ParamError '<what>=<path>: <reason>' (one line)."""
+    try:
+        return inputs.read_run(path)
+    except inputs.BadInput as err:
+        raise params.ParamError(f"{what}={path}: {err.reason}") from None
+
+
+# --- 2. checkpoints
+@dataclasses.dataclass
+class Saved:
+    """One readable checkpoint: its sidecar's ``info`` (JSON dict), ``arrays`` (name -> array)
+    and the path of its ``scene`` (next to the sidecar)."""
+
+    sidecar: str
+    info: dict
+    arrays: dict
+    scene: str
+
+    def accumulator(self) -> ProfileAccumulator:
+        return ProfileAccumulator.from_state({k[4:]: v for k, v in self.arrays.items()
+                                              if k.startswith("acc_")})
+
+    def series(self) -> dict:
+        return {k: list(self.arrays[f"ts_{k}"]) for k in h5schema.TIMESERIES}
+
+
+class Checkpoints:
+    """The checkpoint files of result ``out`` (module docstring). The caller saves the scene
+    under :meth:`scene_name` first, then :meth:`commit` s the sidecar that names it: the sidecar
+    is the commit point, so a kill at any moment leaves a newest sidecar whose scene exists."""
+
+    def __init__(self, out):
+        self.stem = h5schema.result_stem(out)
+        self.side = h5schema.checkpoint_sidecar(out)
+        self.prev = self.stem + ".ckpt-prev.npz"
+        self.folder = os.path.dirname(os.path.abspath(self.side))
+
+    def scene_name(self, it, finished=False):
+        """The scene of a checkpoint at step ``it``; the finished run's has its own name (the
+        last periodic checkpoint may be at the same step)."""
+        return f"{self.stem}.ckpt-{it}{'-end' if finished else ''}.yade.gz"
+
+    def _scenes(self):
+        base = os.path.basename(self.stem) + ".ckpt-"
+        if not os.path.isdir(self.folder):
+            return []
+        return [os.path.join(self.folder, f) for f in os.listdir(self.folder)
+                if f.startswith(base) and f.endswith(".yade.gz")]
+
+    def exists(self):
+        return os.path.exists(self.side) or os.path.exists(self.prev) or bool(self._scenes())
+
+    def commit(self, info: dict, arrays: dict):
+        """Write the sidecar of a scene just saved (``info['scene']``): the newest becomes the
+        previous one (a hard link, so that a newest sidecar exists at every moment), the new one
+        replaces the newest, and scenes neither names are deleted."""
+        info = dict(info, scene=os.path.basename(info["scene"]))
+        tmp = self.side[:-4] + "-tmp.npz"
+        np.savez(tmp, info=np.array(json.dumps(info)), **arrays)
+        if os.path.exists(self.side):
+            tmp_prev = self.prev[:-4] + "-tmp.npz"
+            if os.path.exists(tmp_prev):
+                os.remove(tmp_prev)
+            os.link(self.side, tmp_prev)
+            os.replace(tmp_prev, self.prev)
+        os.replace(tmp, self.side)                  # the commit point
+        keep = {os.path.join(self.folder, info["scene"])}
+        old = self._read(self.prev)
+        if isinstance(old, Saved):
+            keep.add(old.scene)
+        for scene in self._scenes():
+            if scene not in keep:
+                os.remove(scene)
+
+    def _read(self, sidecar):
+        """A :class:`Saved`, or the reason (str) why ``sidecar`` cannot be used."""
+        if not os.path.exists(sidecar):
+            return "missing"
+        try:
+            with np.load(sidecar) as z:
+                arrays = {k: z[k] for k in z.files}
+            info = json.loads(str(arrays.pop("info")))
+        except Exception as err:       # BadZipFile, EOFError, ValueError, KeyError, OSError ...
+            return f"unreadable ({type(err).__name__}: {_first_line(err)})"
+        name = os.path.basename(info.get("scene", self.stem + ".ckpt.yade.gz"))   # older: fixed
+        scene = os.path.join(os.path.dirname(os.path.abspath(sidecar)), name)
+        if not os.path.exists(scene):
+            return f"its scene {scene} is missing"
+        try:                            # gzip checks its CRC and length at the end
+            with gzip.open(scene, "rb") as g:
+                while g.read(1 << 20):
+                    pass
+        except (OSError, EOFError, zlib.error) as err:
+            return f"its scene {scene} is damaged ({err})"
+        return Saved(sidecar=sidecar, info=info, arrays=arrays, scene=scene)
+
+    def readable(self):
+        """(usable checkpoints, newest first: [Saved], problems: ['<file>: <why>']) of the
+        newest and the previous sidecar."""
+        good, bad = [], []
+        for side in (self.side, self.prev):
+            got = self._read(side)
+            if isinstance(got, Saved):
+                good.append(got)
+            elif got != "missing":
+                bad.append(f"{side}: {got}")
+        if not good and not bad and self._scenes():
+            bad.append(f"{self.side}: missing, but scenes {sorted(self._scenes())} exist")
+        return good, bad
+
+    def remove(self):
+        for f in [self.side, self.prev, self.stem + ".ckpt.yade.gz"] + self._scenes():
+            if os.path.exists(f):
+                os.remove(f)
+
+
+def resume_conflicts(saved, p, t_now):
+    """({name: (saved, given)} that forbid resuming, {name: (saved, given)} of accepted run
+    length changes) between a checkpoint's parameters ``saved`` and ``p`` at time ``t_now`` (t0).
+
+    The physics must match the checkpoint's. The run length may change when that cannot mix
+    windows: with detectSteady=0, tEnd and tAvg if averaging has not begun under the old or the
+    new values; with detectSteady=1, tEnd (a cap) if it is still ahead.
+    """
+    saved = params.defaults(saved)          # parameters added since keep their defaults
+    changed = {k: (saved[k], p[k]) for k in p
+               if k not in params.BOOKKEEPING and saved[k] != p[k]}
+    length = {k: changed.pop(k) for k in ("tEnd", "tAvg") if k in changed}
+    if length:
+        if p["detectSteady"]:
+            ok = "tAvg" not in length and p["tEnd"] > t_now
+        else:
+            ok = t_now < min(saved["tEnd"] - saved["tAvg"], p["tEnd"] - p["tAvg"])
+        if not ok:
+            changed.update(length)
+            length = {}
+    return changed, length
+
+
+# --- 3. the result
+@dataclasses.dataclass(frozen=True)
+class Clock:
+    """Where a run is: simulated time ``t`` (t0), ``steps`` done, wall time of all sessions
+    ``wall`` (s), and of this session's simulation ``wall_session`` (s) and ``steps_session``."""
+
+    t: float
+    steps: int
+    wall: float
+    wall_session: float
+    steps_session: int
+
+
+def assemble(p, meta, cal, policy, series, acc, large, status, clock, final, versions):
+    """The h5schema.Run of a finished run.
+
+    p : validated parameters; meta : dict (N_bed, nu_deposit) of the scene; cal :
+    lib.contact.Calibration; policy : lib.runpolicy.RunPolicy; series : {TIMESERIES name: list}
+    ; acc : lib.profiles.ProfileAccumulator; large : (N,) bool; status : 'complete' or
+    'failed: ...'; clock : :class:`Clock`; final : lib.scene.Start or None; versions : dict
+    (yade_version, git_commit).
+    """
+    ts = {k: np.asarray(v, float) for k, v in series.items()}
+    t_from = policy.t_avg_from(clock.t)
+    profiles = None
+    if np.sum(np.asarray(acc.times) >= t_from - 1e-9) >= p["nBlocks"]:
+        profiles = acc.result(p["nBlocks"], t_from=t_from)
+    h_meas, nu_bulk = (rheology.flow_height(profiles.edges, profiles.nu) if profiles
+                       else (math.nan, math.nan))
+    steady, drift = policy.verdict(ts, clock.t)
+    in_avg = ts["t"] >= t_from - 1e-9
+    attrs = dict(p)
+    attrs.update(meta)
+    attrs.update(
+        status=status, steady=steady, vx_drift=drift,
+        t_steady=policy.t_steady if policy.t_steady is not None else math.nan,
+        t_avg_from=t_from, precision_reached=int(policy.precision_reached),
+        dt=cal.dt, t_c=cal.t_c, kn_contact=cal.kn, ks_contact=cal.ks,
+        cn=cal.cn, cn_paper=cal.cn_paper,
+        e_measured=json.dumps({k: [cal.e_mean[k], cal.e_std[k], cal.e_min[k], cal.e_max[k]]
+                               for k in contact.PAIR_KINDS}),
+        N_s=int(np.sum(~large)), N_l=int(np.sum(large)),
+        H_measured=h_meas, nu_bulk=nu_bulk,
+        overlap_max=float(np.max(ts["max_overlap"])) if len(ts["t"]) else math.nan,
+        overlap_mean=float(np.mean(ts["mean_overlap"])) if len(ts["t"]) else math.nan,
+        overlap_max_avg=float(np.max(ts["max_overlap"][in_avg])) if in_avg.any() else math.nan,
+        t_reached=clock.t, steps=int(clock.steps), wall_time=clock.wall,
+        particle_steps_per_s=(len(large) * clock.steps_session / clock.wall_session
+                              if clock.wall_session > 0 else math.nan),
+        rigid_limit=policy.rigid_limit(), **versions)
+    run = h5schema.Run(attrs=attrs, profiles=profiles, timeseries=ts, final=final)
+    run.summary = dict(summary.flow_summary(run), error_model=summary.ERROR_MODEL)
+    return run
+
+
+def write_result(out, run, overwrite):
+    """h5schema.write_run, with any failure to write raised as :class:`WriteFailure` naming the
+    file and the reason. With ``$CHUTE_FAIL_WRITE`` set it fails as a full disk would, after
+    the run (tests of the finished checkpoint)."""
+    try:
+        if os.environ.get(FAIL_WRITE_ENV):
+            raise OSError(errno.ENOSPC, f"injected by ${FAIL_WRITE_ENV}")
+        h5schema.write_run(out, run, overwrite=overwrite)
+    except OSError as err:
+        why = os.strerror(err.errno) if err.errno else _first_line(err)
+        if FAIL_WRITE_ENV in str(err):
+            why += f" (injected by ${FAIL_WRITE_ENV})"
+        raise WriteFailure(f"the result {out} could not be written ({why})") from None
+
+
+def _first_line(err):
+    text = str(err).strip()
+    return text.splitlines()[0] if text else type(err).__name__
+
+
+def git_commit(root):
+    """Commit of the package at ``root``, '+dirty' if tracked files changed; 'unknown' without
+    git."""
+    try:
+        rev = subprocess.run(["git", "-C", root, "rev-parse", "HEAD"], capture_output=True,
+                             text=True, timeout=10).stdout.strip()
+        dirty = subprocess.run(["git", "-C", root, "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, timeout=10).stdout.strip()
+        return (rev or "unknown") + ("+dirty" if dirty else "")
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"

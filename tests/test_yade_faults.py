@@ -1,0 +1,197 @@
+"""Nothing lost, nothing cryptic (issue 13) on tiny real runs: a moved or damaged checkpoint, a
+result place that cannot take the result, a final write that fails, refusals that name what is
+wrong and leave no lock behind."""
+import os
+import re
+import shutil
+import signal
+import subprocess
+import time
+
+import h5py
+import numpy as np
+import pytest
+
+from lib import h5schema, runfiles
+from tests.conftest import ROOT, YADE, run_yade
+
+pytestmark = pytest.mark.yade
+
+TINY = ["Dr=2", "Sr=0.5", "H=6", "L=15", "detectSteady=0", "tEnd=4", "tAvg=2", "sampleEvery=0.1",
+        "kn=1e4", "seed=2", "progressEvery=0.25"]
+CHUTE = "yade_scripts/chute.py"
+
+
+def chute(*args, env=None, cwd=None):
+    if env is None:
+        return run_yade(CHUTE, *args, cwd=cwd)
+    old = {k: os.environ.get(k) for k in env}
+    os.environ.update(env)
+    try:
+        return run_yade(CHUTE, *args, cwd=cwd)
+    finally:
+        for k, v in old.items():
+            os.environ.pop(k) if v is None else os.environ.__setitem__(k, v)
+
+
+def refused(res, *words):
+    """Exit 2 with one line on stderr holding ``words``, before anything was built."""
+    assert res.returncode == 2, res.stdout[-1500:] + res.stderr[-1500:]
+    lines = [ln for ln in res.stderr.splitlines() if ln.startswith("chute.py:")]   # not YADE's
+    assert len(lines) == 1 and lines[0].startswith("chute.py: refused: "), res.stderr
+    assert "Traceback" not in res.stderr
+    for w in words:
+        assert w in lines[0], lines[0]
+    assert "grains," not in res.stdout
+    return lines[0]
+
+
+def no_lock(folder):
+    assert not [f for f in os.listdir(folder) if f.endswith(".lock")]
+
+
+def progress_lines(res):
+    return re.findall(r"^t=[\d.]+/[\d.]+ \(", res.stdout, re.M)
+
+
+def test_failed_final_write_keeps_the_run_and_resume_writes_it_in_a_moved_folder(tmp_path):
+    run_dir = tmp_path / "a"
+    out = run_dir / "r.h5"
+    res = chute(*TINY, f"out={out}", env={runfiles.FAIL_WRITE_ENV: "1"})
+    assert res.returncode == 5, res.stdout[-1500:] + res.stderr[-1500:]
+    last = res.stderr.strip().splitlines()[-1]
+    assert "could not be written (No space left on device" in last and "resume=1" in last
+    assert not out.exists() and (run_dir / "r.ckpt.npz").exists()
+    no_lock(run_dir)
+    shutil.move(str(run_dir), str(tmp_path / "b"))           # the folder moves
+    moved = tmp_path / "b" / "r.h5"
+    again = chute(*TINY, f"out={moved}", "resume=1")
+    assert again.returncode == 0, again.stdout[-1500:] + again.stderr[-1500:]
+    assert re.search(r"the run was finished at t=(3\.99\d*|4): writing its result", again.stdout)
+    assert not progress_lines(again)                         # nothing simulated again
+    run = h5schema.read_run(moved)
+    assert run.attrs["status"] == "complete" and run.attrs["t_reached"] == pytest.approx(4.0, abs=1e-3)
+    assert run.final is not None and run.summary["n_samples"] >= 20
+    assert sorted(os.listdir(tmp_path / "b")) == ["r.final.yade.gz", "r.h5"]
+
+
+def interrupted(tmp_path, name, extra=()):
+    """A run stopped by SIGTERM after its first chunk: exit 4 with a checkpoint."""
+    out, log = tmp_path / f"{name}.h5", tmp_path / f"{name}.log"
+    args = [a for a in TINY if not a.startswith(("tEnd", "progressEvery"))] + [
+        "tEnd=20", "progressEvery=0.05", *extra]
+    proc = subprocess.Popen([YADE, "-n", "-j", "1", "-x", CHUTE, *args, f"out={out}"], cwd=ROOT,
+                            stdout=open(log, "w"), stderr=subprocess.STDOUT,
+                            start_new_session=True)
+    deadline = time.time() + 300
+    while "/20 (" not in log.read_text() and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.1)
+    os.kill(proc.pid, signal.SIGTERM)
+    assert proc.wait(timeout=120) == 4, log.read_text()[-2000:]
+    return out, args
+
+
+def test_an_interrupted_run_resumes_after_its_folder_moved(tmp_path):
+    (tmp_path / "a").mkdir()
+    out, args = interrupted(tmp_path / "a", "m")
+    shutil.move(str(tmp_path / "a"), str(tmp_path / "b"))
+    res = chute(*args, f"out={tmp_path / 'b' / 'm.h5'}", "resume=1")
+    assert res.returncode == 0, res.stdout[-1500:] + res.stderr[-1500:]
+    assert "resumed from " + str(tmp_path / "b") in res.stdout
+    assert h5schema.read_run(tmp_path / "b" / "m.h5").attrs["t_reached"] == pytest.approx(20.0, abs=1e-3)
+
+
+def test_a_damaged_newest_checkpoint_falls_back_then_is_refused(tmp_path):
+    out = tmp_path / "d.h5"
+    # every chunk checkpointed; the write fails: a finished checkpoint and the one before it
+    res = chute(*TINY, "ckptEvery=1e-9", f"out={out}", env={runfiles.FAIL_WRITE_ENV: "1"})
+    assert res.returncode == 5, res.stderr[-1500:]
+    ck = runfiles.Checkpoints(str(out))
+    (newest, prev), _ = ck.readable()
+    assert newest.info["finished"] and not prev.info["finished"]
+    data = open(newest.scene, "rb").read()
+    open(newest.scene, "wb").write(data[: len(data) // 2])           # truncated scene
+    saved_prev = open(prev.sidecar, "rb").read()
+    res = chute(*TINY, "ckptEvery=1e-9", f"out={out}", "resume=1")
+    assert res.returncode == 0, res.stdout[-1500:] + res.stderr[-1500:]
+    assert f"damaged checkpoint {ck.side}: its scene {newest.scene} is damaged" in res.stderr
+    assert f"using {ck.prev} (t={prev.info['t']:.5g})" in res.stderr
+    assert h5schema.read_run(out).attrs["t_reached"] == pytest.approx(4.0, abs=1e-3)
+    # both damaged: refused, naming each file and what is wrong with it
+    os.remove(out)
+    open(ck.side, "wb").write(b"PK\x03\x04 truncated")
+    open(ck.prev, "wb").write(saved_prev[:100])
+    res = chute(*TINY, f"out={out}", "resume=1")
+    line = refused(res, "no usable checkpoint to resume", f"{ck.side}: unreadable",
+                   f"{ck.prev}: unreadable", "overwrite=1")
+    assert "Traceback" not in res.stderr and line
+    no_lock(tmp_path)
+
+
+@pytest.fixture
+def tmpfs(tmp_path):
+    """mount(size, ro) -> a fresh tmpfs folder (root only; skipped elsewhere)."""
+    mounted = []
+
+    def mount(size="64k", ro=False):
+        where = tmp_path / f"fs{len(mounted)}"
+        where.mkdir()
+        opts = f"size={size}" + (",ro" if ro else "")
+        if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", opts, "tmpfs",
+                                                str(where)], capture_output=True).returncode:
+            pytest.skip("needs root and mount for a tmpfs")
+        mounted.append(where)
+        return where
+
+    yield mount
+    for where in mounted:
+        subprocess.run(["umount", str(where)], capture_output=True)
+
+
+def test_the_result_place_is_checked_before_anything_is_built(tmp_path, tmpfs):
+    (tmp_path / "d.h5").mkdir()
+    refused(chute(*TINY, f"out={tmp_path / 'd.h5'}", "overwrite=1"), "d.h5 is a directory")
+    (tmp_path / "f").write_text("x")
+    refused(chute(*TINY, f"out={tmp_path / 'f' / 'r.h5'}"), "its folder cannot be made")
+    ro = tmpfs(ro=True)
+    refused(chute(*TINY, f"out={ro / 'r.h5'}"), f"out={ro / 'r.h5'}: cannot write in",
+            "Read-only file system")
+    no_lock(tmp_path)
+
+
+def test_a_full_disk_at_the_end_exits_5_and_keeps_what_it_can(tmp_path, tmpfs):
+    full = tmpfs(size="40k")
+    out = full / "r.h5"
+    res = chute(*TINY, f"out={out}")
+    assert res.returncode == 5, res.stdout[-1500:] + res.stderr[-1500:]
+    last = res.stderr.strip().splitlines()[-1]
+    assert "could not be written (No space left on device)" in last and "resume=1" in last
+    assert not out.exists() and not [f for f in os.listdir(full) if f.startswith(".tmp")]
+
+
+@pytest.mark.parametrize("args, words", [
+    (["e=1e-6"], ["e=1e-06 is outside [0.00062, 1)", "at dtFrac=0.1, e must be in [0.033, 1)"]),
+    (["theta=20", "theta=25"], ["theta is given twice (theta=20, theta=25)"]),
+])
+def test_refusals_name_the_parameter_and_leave_no_lock(tmp_path, args, words):
+    refused(chute(*TINY, *args, f"out={tmp_path / 'r.h5'}"), *words)
+    assert os.listdir(tmp_path) == []
+
+
+def test_refusals_after_the_lock_leave_no_lock(tmp_path):
+    out = tmp_path / "r.h5"
+    out.write_bytes(b"precious")
+    refused(chute(*TINY, f"out={out}"), "exists", "overwrite=1")
+    assert sorted(os.listdir(tmp_path)) == ["r.h5"] and out.read_bytes() == b"precious"
+
+
+@pytest.mark.parametrize("case", ["truncated", "text"])
+def test_a_bad_init_file_is_refused_naming_init(tmp_path, case):
+    good = tmp_path / "good.h5"
+    with h5py.File(good, "w") as f:
+        f["x"] = np.arange(20000.0)
+    bad = tmp_path / "bad.h5"
+    bad.write_bytes(good.read_bytes()[:2000] if case == "truncated" else b"hello\n")
+    words = {"truncated": "truncated HDF5 file (2000 of", "text": "not an HDF5 file"}[case]
+    refused(chute(*TINY, f"init={bad}", f"out={tmp_path / 'r.h5'}"), f"init={bad}: {words}")
+    no_lock(tmp_path)
