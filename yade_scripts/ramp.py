@@ -3,8 +3,11 @@ and measure one (<I_D>, <mu*>) point per short window.
 
     tools/yade -n -j 1 -x yade_scripts/ramp.py source=runs/a.h5 rate=0.01 thetaEnd=24 window=20
 
-The source must be a complete chute result whose final scene (<source>.final.yade.gz) exists;
-the mixture, contact law and time step are the source run's. theta(t) = theta_0 + rate (t - t_0)
+The source must be a complete chute result with a final configuration: its ``/final`` arrays
+(schema 2), else its final scene <source>.final.yade.gz (schema 1). The scene is built from it
+as chute.py's ``init=`` builds it (yade_scripts/build.chute_scene: the source's grains,
+velocities and bed, new contacts), with the source run's mixture, contact law and time step;
+times continue from the source's ``t_reached``. theta(t) = theta_0 + rate (t - t_0)
 is applied to gravity every ``updateEvery`` steps. Each window of ``window`` t0 is sampled
 every ``sampleEvery`` and summarised by lib.rheology.flow_point (errors from ``nBlocks``
 blocks inside the window). Parameters: lib/params.py RAMP_SPEC. Result: lib/h5schema.py
@@ -23,10 +26,10 @@ sys.path.insert(0, ROOT)
 import numpy as np  # noqa: E402
 from yade import O, NewtonIntegrator, PyRunner, Vector3  # noqa: E402
 
-from lib import h5schema, monitor, params, rheology, scene  # noqa: E402
+from lib import contact, h5schema, monitor, params, rheology, runfiles, scene  # noqa: E402
 from lib.profiles import ProfileAccumulator  # noqa: E402
-from lib.runcontrol import hold_lock, stop_on_signal  # noqa: E402
-from yade_scripts import state  # noqa: E402
+from lib.runcontrol import hold_lock, release_lock, stop_on_signal  # noqa: E402
+from yade_scripts import build, state  # noqa: E402
 
 EXIT_REFUSED, EXIT_BROKEN, EXIT_INTERRUPTED = 2, 3, 4
 
@@ -34,13 +37,14 @@ EXIT_REFUSED, EXIT_BROKEN, EXIT_INTERRUPTED = 2, 3, 4
 class Ramp:
     """Slope control and per-window sampling (``tick`` and ``turn`` are PyRunner callbacks)."""
 
-    def __init__(self, p, src, edges):
+    def __init__(self, p, src, edges, y_top_max, t_offset):
         self.p, self.src = p, src
         self.ids, self.large = state.grain_ids()
         self.edges = edges
         self.acc = ProfileAccumulator(edges)
         self.theta0, self.t0 = float(src["theta"]), O.time
-        self.y_top_max = scene.y_top_limit(O.cell.size[1])
+        self.t_offset = t_offset        # t0: the source's time at its end (O.time restarts at 0)
+        self.y_top_max = y_top_max
         self.points = {k.split("/")[1]: [] for k in h5schema.RAMP_DATASETS}
         self.vx, self.failure = [], None
         self.interrupted = None          # set by lib.runcontrol.stop_on_signal
@@ -69,7 +73,7 @@ class Ramp:
         if self.acc.n_samples >= 2 * self.p["nBlocks"]:
             pr = self.acc.result(self.p["nBlocks"])
             fp = rheology.flow_point(pr, self.src["Dr"])
-            t_mid = 0.5 * (t_start + O.time)
+            t_mid = 0.5 * (t_start + O.time) + self.t_offset
             for k, v in dict(t=t_mid, theta=0.5 * (self.theta(t_start) + self.theta(O.time)),
                              I_D=fp.I_D, I_D_err=fp.I_D_err, mu_star=fp.mu, mu_star_err=fp.mu_err,
                              I=fp.I, D_central=fp.D, H_measured=fp.H, nu_bulk=fp.nu_bulk,
@@ -79,41 +83,58 @@ class Ramp:
         self.vx = []
 
 
+def source_start(source, src):
+    """lib.scene.Start of the end of a ramp's ``source=`` (attributes ``src``): its /final
+    arrays, else (schema 1) its final YADE scene loaded and read; ParamError naming source=."""
+    if src["status"] != "complete":
+        raise params.ParamError(f"source={source} is not complete ({src['status']})")
+    start = h5schema.read_final(source)
+    if start is None:
+        final = h5schema.final_scene(source)
+        if not os.path.exists(final):
+            raise params.ParamError(f"source={source} holds no final configuration (schema 1) "
+                                    f"and its final scene {final} is missing")
+        O.load(final)
+        start = state.read_start()
+    return start
+
+
 def main(argv):
     import __main__
+    out = None
     try:
         p = params.validate_ramp(params.parse_cli(argv, params.RAMP_SPEC))
-        src_run = h5schema.read_run(p["source"])
-        src = src_run.attrs
-        if src["status"] != "complete":
-            raise params.ParamError(f"source={p['source']} is not complete ({src['status']})")
-        final = h5schema.final_scene(p["source"])
-        if not os.path.exists(final):
-            raise params.ParamError(f"source's final scene {final} is missing")
+        src = runfiles.read_result(p["source"], "source").attrs
+        start = source_start(p["source"], src)
         if (p["thetaEnd"] - src["theta"]) * p["rate"] <= 0:
             raise params.ParamError(f"thetaEnd={p['thetaEnd']} is not in the direction of rate="
                                     f"{p['rate']} from the source's theta={src['theta']}")
         out = p["out"] or f"{p['source'][:-3]}-ramp{p['rate']:+g}-to{p['thetaEnd']:g}.h5"
+        runfiles.check_out(out)
         hold_lock(out)
         if os.path.exists(out) and not p["overwrite"]:
             raise params.ParamError(f"out={out} exists; pass overwrite=1 to replace it")
+        sp = params.defaults({s.name: src[s.name] for s in params.SPEC if s.name in src})
+        cal = contact.calibrate(sp["e"], sp["kn"], sp["ktkn"], sp["dtFrac"], sp["Dr"])
     except (params.ParamError, ValueError, OSError, KeyError) as err:
         print(f"ramp.py: refused: {err}", file=sys.stderr, flush=True)
+        if out is not None:
+            release_lock(out)
         return EXIT_REFUSED
 
-    O.load(final)
-    ramp = Ramp(p, src, scene.profile_edges(src))
+    cell, _ = build.chute_scene(sp, cal, sp["verletDist"], [], start=start)
+    ramp = Ramp(p, src, scene.profile_edges(src), cell.y_top_max, float(src["t_reached"]))
     ramp.newton = next(e for e in O.engines if isinstance(e, NewtonIntegrator))
     __main__.ramp_run = ramp
-    # the loaded scene's engines minus its chute sampler, plus the ramp's two
-    O.engines = [e for e in O.engines if not isinstance(e, PyRunner)] + [
+    O.engines = O.engines + [
         PyRunner(command="ramp_run.turn()", iterPeriod=p["updateEvery"], label="turn"),
         PyRunner(command="ramp_run.tick()", virtPeriod=p["sampleEvery"], label="rampSampler")]
     t_total = abs((p["thetaEnd"] - src["theta"]) / p["rate"])
     n_windows = max(int(round(t_total / p["window"])), 1)
     steps = int(round(p["window"] / O.dt))
     print(f"ramp: theta {src['theta']:g} -> {p['thetaEnd']:g} deg at {p['rate']:g} deg/t0: "
-          f"{n_windows} windows of {p['window']:g} t0 from t={O.time:.5g}", flush=True)
+          f"{n_windows} windows of {p['window']:g} t0 from t={O.time + ramp.t_offset:.5g}",
+          flush=True)
     wall0 = time.time()
     stop_on_signal(ramp, "ramp.py")          # keep the windows so far instead of losing them
     for k in range(n_windows):
@@ -134,9 +155,11 @@ def main(argv):
         status = f"interrupted by {ramp.interrupted} after {n_done} of {n_windows} windows"
     attrs = {s.name: src.get(s.name, s.default) for s in params.SPEC}
     attrs.update({f"ramp_{k}": v for k, v in p.items()}, status=status,
-                 theta_start=float(src["theta"]), t_start=ramp.t0, wall_time=time.time() - wall0,
+                 theta_start=float(src["theta"]), t_start=ramp.t0 + ramp.t_offset,
+                 wall_time=time.time() - wall0,
                  dt=O.dt)
     h5schema.write_ramp(out, attrs, ramp.points, overwrite=bool(p["overwrite"]))
+    release_lock(out)
     if ramp.failure:
         print(f"ramp.py: stopped: {ramp.failure}; points so far in {out}", file=sys.stderr)
         return EXIT_BROKEN
