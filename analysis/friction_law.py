@@ -8,6 +8,11 @@ mixture {Dr; Sr} (Sr = 0 is the quasi-monodisperse reference, whatever Dr says) 
 (steady, ramp, and all together); every group with at least three points at two or more
 inclinations is fitted (lib/friction.py). Writes DIR/friction_law.csv (columns kind, Dr, Sr,
 n, phi, phi_err, b, b_err, cov (of phi and b), chi2, dof) and DIR/friction_law.png.
+
+Runs that are not measured steady flows and campaign tables (summary.h5) are skipped with the
+reason. A file that is no readable result is reported in one line (file and reason), the
+others are used, and the exit status is 1. Without any fit nothing is written: "no fit: N
+steady points, need >= 2 distinct slopes/I", exit status 1.
 """
 import argparse
 import csv
@@ -22,7 +27,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from lib import aggregate, friction, h5schema, rheology  # noqa: E402
+from lib import aggregate, friction, inputs, summary  # noqa: E402
 
 FIELDS = ("kind", "Dr", "Sr", "n", "phi", "phi_err", "b", "b_err", "cov", "chi2", "dof")
 
@@ -32,33 +37,46 @@ def mixture(attrs):
     return (1.0, 0.0) if attrs["Sr"] == 0 else (float(attrs["Dr"]), float(attrs["Sr"]))
 
 
-def load_points(paths):
-    """[(key, kind, theta, I_D, I_D_err, mu, mu_err)] from run and ramp files; skipped files
-    are reported on stderr with the reason."""
-    pts = []
+def load_points(paths, bad=None):
+    """[(key, kind, theta, I_D, I_D_err, mu, mu_err)] from run and ramp files; skipped runs
+    and unreadable files are reported on stderr with the reason, the latter also appended to
+    the list ``bad`` if given."""
+    pts, bad = [], ([] if bad is None else bad)
     for path in paths:
         try:
-            attrs, ramp = h5schema.read_ramp(path)
-        except ValueError:
-            ramp = None
-        if ramp is not None:
-            for k in range(len(ramp["t"])):
-                pts.append((mixture(attrs), "ramp", ramp["theta"][k], ramp["I_D"][k],
-                            ramp["I_D_err"][k], ramp["mu_star"][k], ramp["mu_star_err"][k]))
-            continue
-        try:
-            run = h5schema.read_run(path)
-        except (KeyError, ValueError) as err:      # a campaign's summary.h5, say
-            print(f"skip {path}: not a chute or ramp result ({err})", file=sys.stderr)
+            kind = inputs.kind_of(path)
+            if kind == "campaign table":
+                print(f"skip {path}: not a chute or ramp result (a campaign table)", file=sys.stderr)
+                continue
+            if kind == "theta ramp":
+                attrs, ramp = inputs.read_ramp(path)
+                for k in range(len(ramp["t"])):
+                    pts.append((mixture(attrs), "ramp", ramp["theta"][k], ramp["I_D"][k],
+                                ramp["I_D_err"][k], ramp["mu_star"][k], ramp["mu_star_err"][k]))
+                continue
+            run = inputs.read_run(path)
+        except inputs.BadInput as err:
+            print(inputs.report("friction_law.py", err), file=sys.stderr)
+            bad.append(path)
             continue
         a = run.attrs
         why = aggregate.why_unusable(a, run.profiles is not None)
         if why:
             print(f"skip {path}: {why}", file=sys.stderr)
             continue
-        fp = rheology.flow_point(run.profiles, a["Dr"])
-        pts.append((mixture(a), "steady", a["theta"], fp.I_D, fp.I_D_err, fp.mu, fp.mu_err))
+        fs = summary.of(run)
+        pts.append((mixture(a), "steady", a["theta"], fs["I_D"], fs["I_D_err"], fs["mu_star"],
+                    fs["mu_star_err"]))
     return pts
+
+
+def fittable(sel):
+    """'' if points ``sel`` can be fitted (>= 3 points at >= 2 distinct slopes), else why not."""
+    n_theta = len({round(p[2], 6) for p in sel})
+    if len(sel) >= 3 and n_theta >= 2:
+        return ""
+    return (f"{len(sel)} point{'s' * (len(sel) != 1)} at {n_theta} distinct slope"
+            f"{'s' * (n_theta != 1)}, need >= 2 distinct slopes/I and >= 3 points")
 
 
 def fit_groups(pts):
@@ -67,7 +85,7 @@ def fit_groups(pts):
     for key in keys:
         for kind in ("steady", "ramp", "all"):
             sel = [p for p in pts if p[0] == key and (kind == "all" or p[1] == kind)]
-            if len(sel) < 3 or len({round(p[2], 6) for p in sel}) < 2:
+            if fittable(sel):
                 continue
             x, xe, y, ye = (np.array([p[i] for p in sel], float) for i in (3, 4, 5, 6))
             xe = np.where(np.isfinite(xe), xe, 0.0)
@@ -116,9 +134,24 @@ def main(argv=None):
     ap.add_argument("files", nargs="+", help="chute results and theta-ramp results (.h5)")
     ap.add_argument("--out", required=True, help="output directory")
     a = ap.parse_args(argv)
-    os.makedirs(a.out, exist_ok=True)
-    pts = load_points(a.files)
+    bad = []
+    pts = load_points(a.files, bad)
     rows = fit_groups(pts)
+    for key in sorted({p[0] for p in pts}):
+        for kind in ("steady", "ramp"):
+            sel = [p for p in pts if p[0] == key and p[1] == kind]
+            if sel and fittable(sel):
+                print(f"no {kind} fit for Dr={key[0]:g} Sr={key[1]:g}: {fittable(sel)}",
+                      file=sys.stderr)
+    if not rows:
+        n_steady = sum(p[1] == "steady" for p in pts)
+        n_ramp = sum(p[1] == "ramp" for p in pts)
+        print(f"friction_law.py: no fit: {n_steady} steady points"
+              + (f" and {n_ramp} ramp windows" if n_ramp else "")
+              + ", need >= 2 distinct slopes/I (and >= 3 points) in one mixture; nothing written",
+              file=sys.stderr)
+        return 1
+    os.makedirs(a.out, exist_ok=True)
     with open(os.path.join(a.out, "friction_law.csv"), "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=FIELDS)
         w.writeheader()
@@ -129,7 +162,12 @@ def main(argv=None):
               f"+- {r['phi_err']:.4f}, b={r['b']:.3f} +- {r['b_err']:.3f} "
               f"(chi2/dof={r['chi2']:.2f}/{r['dof']})")
     print(f"{len(pts)} points, {len(rows)} fits -> {a.out}/friction_law.csv, friction_law.png")
+    if bad:
+        print(f"friction_law.py: {len(bad)} of {len(a.files)} files unreadable: {' '.join(bad)}",
+              file=sys.stderr)
+        return 1
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

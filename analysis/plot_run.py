@@ -5,8 +5,10 @@
 Writes DIR/<run>-profiles.png (nu, nu_s, nu_l; v_x; D(y) eq. 4; P and tau against the weight of
 the material above, eq. 3; mu* = tau/P against tan theta; I and I_D, eqs. 1 and 6) and
 DIR/<run>-timeseries.png (mean v_x, kinetic energy, flow height, large grains' height, with the
-averaging window shaded). DIR defaults to the run file's directory. Error bars are the block-
-averaging standard errors stored in the file.
+averaging window shaded where it has samples). DIR defaults to the run file's directory. Error
+bars are the block-averaging standard errors stored in the file. A file that is no readable
+chute result is reported in one line (file and reason) and the others are plotted; the exit
+status is then 1.
 """
 import argparse
 import os
@@ -20,13 +22,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from lib import h5schema, rheology  # noqa: E402
+from lib import inputs, rheology, summary  # noqa: E402
 
 
 def plot_profiles(run, path):
     a, pr = run.attrs, run.profiles
     y = pr.y
-    h = a.get("H_measured", np.nan)
+    h, _, central = rheology.central_part(pr)
     p, tau = rheology.pressure_shear(pr.sigma)
     p_err = pr.sigma_err[:, 1, 1]
     p_w, tau_w = rheology.weight_above(pr.edges, pr.nu, a["theta"])
@@ -61,26 +63,39 @@ def plot_profiles(run, path):
     ax[5].plot(rheology.inertial_number(gd, 1.0, p), y, label="$I$ (eq. 1)", color="tab:blue")
     ax[5].plot(rheology.inertial_number(gd, d, p), y, label=r"$I_\mathcal{D}$ (eq. 6)", color="k")
     i_d = rheology.inertial_number(gd, d, p)
-    core = (y >= 5) & (y <= h - 5) & np.isfinite(i_d) if np.isfinite(h) else np.isfinite(i_d)
+    core = (central if central.any() else np.ones(len(y), bool)) & np.isfinite(i_d)
     ax[5].set_xlim(0, min(1.0, 3 * np.nanmedian(i_d[core])) if core.any() else 1.0)
     ax[5].set_xlabel("inertial number")
     ax[5].legend()
     for x in ax:
         if np.isfinite(h):
             x.axhline(h, ls=":", color="gray")
-            for yy in (5, h - 5):
+        if central.any():                       # the central part's bounds
+            for yy in (pr.edges[:-1][central][0], pr.edges[1:][central][-1]):
                 x.axhline(yy, ls="-", lw=0.3, color="gray")
     ax[0].set_ylabel(r"$y$ [$d_s$] above the bed")
-    fig.suptitle(_title(a) + f"; averaged over {pr.n_samples} samples, "
+    fig.suptitle(_title(run) + f"; averaged over {pr.n_samples} samples, "
                  f"t = {pr.t_first:.0f}-{pr.t_last:.0f}")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
+def shaded_window(run):
+    """(t_from, t_to) of the averaging window (lib.summary.averaging_window) where the time
+    series has samples, or None: a run that failed before its window began has none."""
+    t = run.timeseries["t"]
+    if not len(t):
+        return None
+    lo, hi = summary.averaging_window(run.attrs, run.profiles)
+    lo, hi = max(lo, t[0]), min(hi, t[-1])
+    return (lo, hi) if hi > lo else None
+
+
 def plot_timeseries(run, path):
     a, ts = run.attrs, run.timeseries
     t = ts["t"]
+    window = shaded_window(run)
     fig, ax = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
     for x, name, label in zip(ax, ("vx_mean", "ekin", "h_flow", "y_large"),
                               (r"mean $v_x$ [$\sqrt{gd_s}$]", r"$E_{kin}$ [$\rho g d_s^3$]",
@@ -90,18 +105,19 @@ def plot_timeseries(run, path):
         else:
             x.text(0.5, 0.5, "no large grains", transform=x.transAxes, ha="center")
         x.set_ylabel(label)
-        x.axvspan(a.get("t_avg_from", a["tEnd"] - a["tAvg"]), a.get("t_reached", a["tEnd"]),
-                  color="tab:orange", alpha=0.15)
+        if window is not None:
+            x.axvspan(*window, color="tab:orange", alpha=0.15)
     ax[-1].set_xlabel(r"$t$ [$\sqrt{d_s/g}$]")
-    fig.suptitle(_title(a) + f"\nstatus: {a['status']}; {a['steady']}")
+    fig.suptitle(_title(run) + f"\nstatus: {a['status']}; {a['steady']}")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
-def _title(a):
+def _title(run):
+    a = run.attrs
     return (f"Dr={a['Dr']:g} Sr={a['Sr']:g} theta={a['theta']:g} H={a['H']:g} "
-            f"(measured {a.get('H_measured', np.nan):.1f}) kn={a['kn']:g} seed={a['seed']}")
+            f"(measured {summary.of(run)['H_measured']:.1f}) kn={a['kn']:g} seed={a['seed']}")
 
 
 def main(argv=None):
@@ -109,8 +125,14 @@ def main(argv=None):
     ap.add_argument("runs", nargs="+", help="HDF5 result files")
     ap.add_argument("--out", default=None, help="output directory (default: next to each run)")
     args = ap.parse_args(argv)
+    bad = []
     for f in args.runs:
-        run = h5schema.read_run(f)
+        try:
+            run = inputs.read_run(f)
+        except inputs.BadInput as err:
+            print(inputs.report("plot_run.py", err), file=sys.stderr, flush=True)
+            bad.append(f)
+            continue
         out = args.out or os.path.dirname(os.path.abspath(f))
         os.makedirs(out, exist_ok=True)
         stem = os.path.join(out, os.path.basename(f)[:-3] if f.endswith(".h5") else os.path.basename(f))
@@ -120,7 +142,12 @@ def main(argv=None):
             plot_profiles(run, stem + "-profiles.png")
             written.insert(0, stem + "-profiles.png")
         print("wrote " + " ".join(written))
+    if bad:
+        print(f"plot_run.py: {len(bad)} of {len(args.runs)} files not plotted: {' '.join(bad)}",
+              file=sys.stderr)
+        return 1
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

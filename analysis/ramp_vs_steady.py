@@ -6,6 +6,8 @@ For each steady run (complete, 'steady') whose slope lies inside the ramp's rang
 through the ramp windows within +-``--dtheta`` degrees of that slope gives the ramp's value
 there (error from the scatter, widened for correlated windows) to compare with the steady <I_D>, <mu*>:
 z = difference / combined error. |z| < 2 for both says the ramp is quasi-steady there.
+A ramp file that cannot be read stops the script with one line (file and reason); an
+unreadable steady file is reported the same way and the others are compared (exit status 1).
 """
 import argparse
 import os
@@ -16,7 +18,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 import numpy as np  # noqa: E402
 
 from analysis.friction_law import mixture  # noqa: E402
-from lib import aggregate, h5schema, rheology, stats, summary  # noqa: E402
+from lib import aggregate, inputs, stats, summary  # noqa: E402
 
 
 def ramp_value_at(theta, v, v_err, theta_s):
@@ -41,12 +43,22 @@ def ramp_value_at(theta, v, v_err, theta_s):
     return float(coef[0]), float(err * stats.error_factor(resid, 1.0, len(v))[1])
 
 
-def compare(ramp_path, steady_paths, dtheta=0.5):
-    ra, pts = h5schema.read_ramp(ramp_path)
+def compare(ramp_path, steady_paths, dtheta=0.5, bad=None):
+    """(ramp attributes, one row per steady run compared); raises inputs.BadInput for an
+    unreadable ramp; unreadable steady files are reported and appended to ``bad``."""
+    ra, pts = inputs.read_ramp(ramp_path)
     rows = []
+    if not len(pts["theta"]):
+        raise inputs.BadInput(ramp_path, "a theta-ramp result without any window")
     lo, hi = np.min(pts["theta"]), np.max(pts["theta"])
     for path in steady_paths:
-        run = h5schema.read_run(path)
+        try:
+            run = inputs.read_run(path)
+        except inputs.BadInput as err:
+            print(inputs.report("ramp_vs_steady.py", err), file=sys.stderr)
+            if bad is not None:
+                bad.append(path)
+            continue
         a = run.attrs
         if mixture(a) != mixture(ra) or aggregate.why_unusable(a, run.profiles is not None):
             continue
@@ -75,7 +87,12 @@ def main(argv=None):
     ap.add_argument("--dtheta", type=float, default=0.5)
     ap.add_argument("--out", default=None)
     a = ap.parse_args(argv)
-    ra, rows = compare(a.ramp, a.steady, a.dtheta)
+    bad = []
+    try:
+        ra, rows = compare(a.ramp, a.steady, a.dtheta, bad)
+    except inputs.BadInput as err:
+        print(inputs.report("ramp_vs_steady.py", err), file=sys.stderr)
+        return 1
     lines = [f"# Ramp {os.path.basename(a.ramp)} (rate {ra['ramp_rate']:g} deg/t0) against "
              f"steady runs", "",
              "| theta | windows | ramp <I_D> | steady <I_D> | z | ramp <mu*> | steady <mu*> | z | verdict |",
@@ -90,8 +107,14 @@ def main(argv=None):
     text = "\n".join(lines) + "\n"
     print(text)
     if a.out:
-        open(a.out, "w").write(text)
+        with open(a.out, "w") as f:
+            f.write(text)
+    if bad:
+        print(f"ramp_vs_steady.py: {len(bad)} of {len(a.steady)} steady files unreadable: "
+              f"{' '.join(bad)}", file=sys.stderr)
+        return 1
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -60,9 +60,8 @@ def test_friction_law_recovers_phi_and_b(tmp_path):
     bad.attrs["steady"] = "not steady"                    # must be left out
     h5schema.write_run(tmp_path / "bad.h5", bad)
     files.append(str(tmp_path / "bad.h5"))
-    import h5py
-    with h5py.File(tmp_path / "summary.h5", "w") as other:   # not a run: skipped, not a crash
-        other["rows"] = np.zeros(3)
+    # a campaign's summary table, as DIR/*.h5 picks it up: skipped, not a crash
+    h5schema.write_table(tmp_path / "summary.h5", [{"I_D": 0.1}], {"I_D": "1"})
     files.append(str(tmp_path / "summary.h5"))
     res = subprocess.run(["/usr/bin/python3", os.path.join(ROOT, "analysis", "friction_law.py"),
                           *files, "--out", str(tmp_path / "out")], capture_output=True, text=True)
