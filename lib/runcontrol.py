@@ -17,7 +17,7 @@ import os
 import signal
 import sys
 
-__all__ = ["hold_lock", "release_lock", "stop_on_signal"]
+__all__ = ["hold_lock", "release_lock", "release_all", "stop_on_signal"]
 
 _HELD = []          # open lock files: kept referenced until the process ends
 
@@ -55,6 +55,12 @@ def release_lock(out):
         except FileNotFoundError:
             pass
         held[1].close()
+
+
+def release_all():
+    """:func:`release_lock` every lock this process holds (a script's last act)."""
+    for path, _ in list(_HELD):
+        release_lock(path[:-len(".lock")])
 
 
 def stop_on_signal(run, who):

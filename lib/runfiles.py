@@ -24,6 +24,7 @@ import gzip
 import json
 import math
 import os
+import shutil
 import subprocess
 import tempfile
 import zlib
@@ -31,7 +32,7 @@ import zlib
 import numpy as np
 
 from . import batch, contact, h5schema, inputs, params, rheology, summary
-from .profiles import ProfileAccumulator
+from .profiles import ProfileAccumulator, widen_errors
 
 __all__ = ["check_out", "existing", "start_of_init", "Checkpoints", "Saved", "resume_conflicts",
            "assemble", "write_result", "git_commit", "WriteFailure", "FAIL_WRITE_ENV",
@@ -105,11 +106,11 @@ def existing(out, p, ckpts):
 
 
 def start_of_init(p):
-    """The start of a run with ``init=`` (after resume=1: None, the checkpoint decides):
-    ('arrays', lib.scene.Start) from a schema-2 result, ('scene', path) of a schema-1 result's
-    final YADE scene, or None without init. Refuses (ParamError naming init=) a file that is
-    missing, not HDF5, truncated, not a complete run, or one with other grains."""
-    if not p["init"] or p["resume"]:
+    """The start of a run with ``init=``: ('arrays', lib.scene.Start) from a schema-2 result,
+    ('scene', path) of a schema-1 result's final YADE scene, or None without init. Refuses
+    (ParamError naming init=) a file that is missing, not HDF5, truncated, not a complete run,
+    or one with other grains."""
+    if not p["init"]:
         return None
     run = read_result(p["init"], "init")
     params.check_init(p, run.attrs)
@@ -186,7 +187,10 @@ class Checkpoints:
             tmp_prev = self.prev[:-4] + "-tmp.npz"
             if os.path.exists(tmp_prev):
                 os.remove(tmp_prev)
-            os.link(self.side, tmp_prev)
+            try:
+                os.link(self.side, tmp_prev)
+            except OSError:             # a file system without hard links
+                shutil.copyfile(self.side, tmp_prev)
             os.replace(tmp_prev, self.prev)
         os.replace(tmp, self.side)                  # the commit point
         keep = {os.path.join(self.folder, info["scene"])}
@@ -232,6 +236,33 @@ class Checkpoints:
         if not good and not bad and self._scenes():
             bad.append(f"{self.side}: missing, but scenes {sorted(self._scenes())} exist")
         return good, bad
+
+    def resume(self, p, load):
+        """(Saved, lines to print): the newest usable checkpoint whose scene ``load(scene)``
+        accepts, else the previous one. ``load`` loads a scene and returns the step it is at
+        (raising if it cannot). Raises ParamError naming each file and what is wrong if none
+        is usable, or if ``p`` differs from the checkpoint's parameters (resume_conflicts)."""
+        good, bad = self.readable()
+        for saved in good:
+            changed, length = resume_conflicts(saved.info["p"], p, saved.info["t"])
+            if changed:
+                raise params.ParamError(f"resume=1 with parameters that differ from the "
+                                        f"checkpoint (saved, given): {changed}")
+            try:
+                it = load(saved.scene)
+            except Exception as err:                # a scene YADE cannot read
+                bad.append(f"{saved.scene}: YADE cannot load it ({_first_line(err)})")
+                continue
+            if it != saved.info["iter"]:
+                bad.append(f"{saved.sidecar}: its scene is at step {it}, it says {saved.info['iter']}")
+                continue
+            notes = [f"chute.py: damaged checkpoint {problem}: using {saved.sidecar} "
+                     f"(t={saved.info['t']:.5g})" for problem in bad]
+            if length:
+                notes.append(f"resume: run length changed {length} (averaging not yet begun)")
+            return saved, notes
+        raise params.ParamError(f"no usable checkpoint to resume: {'; '.join(bad)}; pass "
+                                f"overwrite=1 to start again")
 
     def remove(self):
         for f in [self.side, self.prev, self.stem + ".ckpt.yade.gz"] + self._scenes():
@@ -330,6 +361,16 @@ def write_result(out, run, overwrite):
         if FAIL_WRITE_ENV in str(err):
             why += f" (injected by ${FAIL_WRITE_ENV})"
         raise WriteFailure(f"the result {out} could not be written ({why})") from None
+
+
+def i_d_from(acc, series, p, t_from):
+    """(<I_D>, its standard error) of the profiles in ``acc`` (lib.profiles.ProfileAccumulator)
+    averaged from ``t_from`` (t0), errors widened for the correlation of ``series``' v_x as
+    every reader of the result sees them: the numbers lib.runpolicy's precision test needs."""
+    pr = widen_errors(acc.result(p["nBlocks"], t_from=t_from), np.asarray(series["t"], float),
+                      np.asarray(series["vx_mean"], float))
+    fp = rheology.flow_point(pr, p["Dr"])
+    return fp.I_D, fp.I_D_err
 
 
 def _first_line(err):

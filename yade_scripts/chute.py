@@ -28,10 +28,10 @@ import numpy as np  # noqa: E402
 from yade import O, PyRunner, utils  # noqa: E402
 from yade.config import version as yade_version  # noqa: E402
 
-from lib import h5schema, monitor, params, rheology, runfiles, scene  # noqa: E402
-from lib.runcontrol import hold_lock, release_lock, stop_on_signal  # noqa: E402
+from lib import h5schema, monitor, params, runfiles, scene  # noqa: E402
+from lib.runcontrol import hold_lock, release_all, stop_on_signal  # noqa: E402
 from lib.runpolicy import RunPolicy  # noqa: E402
-from lib.profiles import ProfileAccumulator, widen_errors  # noqa: E402
+from lib.profiles import ProfileAccumulator  # noqa: E402
 from yade_scripts import build, state  # noqa: E402
 
 EXIT_REFUSED, EXIT_BROKEN, EXIT_INTERRUPTED, EXIT_UNWRITTEN = 2, 3, 4, 5
@@ -64,11 +64,19 @@ class Chute:
         self.finished = False           # tEnd or the precision reached (a signal then changes nothing)
 
     def restore(self, saved):
-        """Continue from a lib.runfiles.Saved checkpoint (its scene already loaded)."""
+        """Continue from a lib.runfiles.Saved checkpoint (its scene already loaded); True if
+        it holds a finished run (its result only remains to be written)."""
         self.acc, self.series = saved.accumulator(), saved.series()
         self.wall_before = saved.info["wall"]
         self.policy = RunPolicy(self.p, **{k: saved.info.get(k, v)
                                            for k, v in self.policy.state().items()})
+        done = saved.info.get("finished")
+        if done:
+            status = done["status"]
+            self.failure = None if status == "complete" else status[len("failed: "):]
+            self.wall_session, self.steps_session = done["wall_session"], done["steps_session"]
+            self.wall_before -= self.wall_session
+        return bool(done)
 
     def tick(self):
         snap = state.read_state(self.ids, self.large)
@@ -83,15 +91,9 @@ class Chute:
         if self.policy.keeps_frame(snap.t):
             self.acc.add(snap)
 
-    def i_d_from(self, t_from):
-        """(<I_D>, error) of the profiles from ``t_from``, errors widened as readers see them."""
-        pr = widen_errors(self.acc.result(self.p["nBlocks"], t_from=t_from),
-                          np.asarray(self.series["t"]), np.asarray(self.series["vx_mean"]))
-        fp = rheology.flow_point(pr, self.p["Dr"])
-        return fp.I_D, fp.I_D_err
-
     def check(self):
-        for event in self.policy.check(self.series, O.time, self.i_d_from):
+        for event in self.policy.check(self.series, O.time, lambda t_from: runfiles.i_d_from(
+                self.acc, self.series, self.p, t_from)):
             if event.kind == "drop_before":
                 self.acc.drop_before(event.t)
             else:
@@ -117,7 +119,10 @@ class Chute:
                   flush=True)
             if self.failure is None and (self.interrupted is not None
                                          or time.time() - last_ckpt > p["ckptEvery"]):
-                self.save(ckpts, self.wall_before + time.time() - wall0)
+                try:
+                    self.save(ckpts, self.wall_before + time.time() - wall0)
+                except Exception as err:           # a full disk: go on, the last one is kept
+                    print(f"chute.py: warning: checkpoint not saved ({err})", file=sys.stderr)
                 last_ckpt = time.time()
         self.wall_session, self.steps_session = time.time() - wall0, O.iter - iter0
         self.finished = O.iter >= n_total or self.policy.precision_reached
@@ -142,37 +147,8 @@ class Chute:
             dict(yade_version=str(yade_version), git_commit=runfiles.git_commit(ROOT)))
 
 
-def load_checkpoint(ckpts, p):
-    """The lib.runfiles.Saved whose scene is now loaded: the newest usable checkpoint (else the
-    previous one); ParamError naming the files and what is wrong if none, or if the parameters
-    differ from the checkpoint's."""
-    good, bad = ckpts.readable()
-    for saved in good:
-        changed, length = runfiles.resume_conflicts(saved.info["p"], p, saved.info["t"])
-        if changed:
-            raise params.ParamError(f"resume=1 with parameters that differ from the checkpoint "
-                                    f"(saved, given): {changed}")
-        try:
-            O.load(saved.scene)
-        except Exception as err:                    # a scene YADE cannot read
-            bad.append(f"{saved.scene}: YADE cannot load it ({err})")
-            continue
-        if O.iter != saved.info["iter"]:
-            bad.append(f"{saved.sidecar}: its scene is at iter {O.iter}, it says {saved.info['iter']}")
-            continue
-        for problem in bad:
-            print(f"chute.py: damaged checkpoint {problem}: using {saved.sidecar} (t={O.time:.5g})",
-                  file=sys.stderr, flush=True)
-        if length:
-            print(f"resume: run length changed {length} (averaging not yet begun)", flush=True)
-        return saved
-    raise params.ParamError(f"no usable checkpoint to resume: {'; '.join(bad)}; pass "
-                            f"overwrite=1 to start again")
-
-
 def main(argv):
     import __main__
-    out = None
     try:
         p, cal = read_params(argv)
         out = p["out"] or params.default_out(p)
@@ -181,35 +157,33 @@ def main(argv):
         hold_lock(out)
         if runfiles.existing(out, p, ckpts) == "complete":
             print(f"{out} is already complete: nothing to resume", flush=True)
-            release_lock(out)
             return 0
         resuming = bool(p["resume"]) and ckpts.exists()
         start = None if resuming else runfiles.start_of_init(p)
-        saved = load_checkpoint(ckpts, p) if resuming else None
+        saved, notes = ckpts.resume(p, state.load_scene) if resuming else (None, [])
     except (params.ParamError, ValueError, OSError) as err:
         print(f"chute.py: refused: {err}", file=sys.stderr, flush=True)
-        if out is not None:
-            release_lock(out)
         return EXIT_REFUSED
 
     print(f"chute: kn={cal.kn:g} cn={cal.cn:.5g} (paper zeta {cal.cn_paper:.5g}) t_c={cal.t_c:.5g} "
           f"dt={cal.dt:.5g}; e small-small {cal.e_mean['small-small']:.4f} "
           f"+- {cal.e_std['small-small']:.4f} over entry phases", flush=True)
+    for line in notes:
+        print(line, file=sys.stderr if line.startswith("chute.py") else sys.stdout, flush=True)
+    done = False
     if saved is not None:
         chute = Chute(p, cal, scene.Cell(**saved.info["cell"]), saved.info["meta"])
-        chute.restore(saved)
+        done = chute.restore(saved)
         print(f"resumed from {saved.scene} at t={O.time:.5g}", flush=True)
     else:
         if ckpts.exists():                          # overwrite=1: the run being replaced
             ckpts.remove()
-        if start is not None and start[0] == "scene":   # a schema-1 result: its YADE scene
-            O.load(start[1])
-            start = ("arrays", state.read_start())
-        if start is not None:
+        if start is not None:       # a schema-1 result: from its YADE scene
+            start = start[1] if start[0] == "arrays" else state.start_from_scene(start[1])
             print(f"chute: starting from the final state of {p['init']} (t restarts at 0)", flush=True)
         cell, meta = build.chute_scene(p, cal, p["verletDist"], [
             PyRunner(command="chute_run.tick()", virtPeriod=p["sampleEvery"], label="sampler")],
-            start=start and start[1])
+            start=start)
         chute = Chute(p, cal, cell, meta)
         print(f"chute: {int(np.sum(~chute.large))} small + {int(np.sum(chute.large))} large grains, "
               f"{meta['N_bed']} bed disks, deposit nu={meta['nu_deposit']:.3f}, cell "
@@ -217,11 +191,7 @@ def main(argv):
     __main__.chute_run = chute                     # the PyRunner's command refers to it
     stop_on_signal(chute, "chute.py")     # checkpoint and exit 4 instead of losing work
     O.timingEnabled = bool(p["timing"])
-    done = saved.info.get("finished") if saved is not None else None
     if done:                    # the run was finished but its result not written
-        chute.failure = done["status"][len("failed: "):] if done["status"] != "complete" else None
-        chute.wall_session, chute.steps_session = done["wall_session"], done["steps_session"]
-        chute.wall_before -= chute.wall_session
         print(f"chute: the run was finished at t={O.time:.5g}: writing its result", flush=True)
     else:
         try:
@@ -234,10 +204,9 @@ def main(argv):
         if chute.interrupted is not None and chute.failure is None and not chute.finished:
             print(f"chute.py: {chute.interrupted}: stopped at t={O.time:.5g} with a checkpoint; "
                   f"resume=1 continues the run", file=sys.stderr, flush=True)
-            release_lock(out)
             return EXIT_INTERRUPTED
     status = "complete" if chute.failure is None else f"failed: {chute.failure}"
-    return finish(chute, ckpts, out, status, already_saved=bool(done))
+    return finish(chute, ckpts, out, status, already_saved=done)
 
 
 def finish(chute, ckpts, out, status, already_saved):
@@ -255,7 +224,6 @@ def finish(chute, ckpts, out, status, already_saved):
     except runfiles.WriteFailure as err:
         print(f"chute.py: {err}; the run is kept in {kept} ({ckpts.side}): free the place, then "
               f"resume=1 writes the result", file=sys.stderr, flush=True)
-        release_lock(out)
         return EXIT_UNWRITTEN
     if chute.failure is None:
         try:
@@ -263,7 +231,6 @@ def finish(chute, ckpts, out, status, already_saved):
         except Exception as err:                   # the result holds the final state (/final)
             print(f"chute.py: warning: final scene not saved ({err})", file=sys.stderr, flush=True)
     ckpts.remove()
-    release_lock(out)
     if chute.failure is None:
         print(f"complete: {out}", flush=True)
         return 0
@@ -273,6 +240,9 @@ def finish(chute, ckpts, out, status, already_saved):
 
 
 if __name__ == "__main__":
-    code = main(sys.argv[1:])
+    try:
+        code = main(sys.argv[1:])
+    finally:
+        release_all()               # no <out>.lock is left behind, whatever the exit
     utils.waitIfBatch()
     sys.exit(code)

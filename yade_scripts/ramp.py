@@ -28,7 +28,7 @@ from yade import O, NewtonIntegrator, PyRunner, Vector3  # noqa: E402
 
 from lib import contact, h5schema, monitor, params, rheology, runfiles, scene  # noqa: E402
 from lib.profiles import ProfileAccumulator  # noqa: E402
-from lib.runcontrol import hold_lock, release_lock, stop_on_signal  # noqa: E402
+from lib.runcontrol import hold_lock, release_all, stop_on_signal  # noqa: E402
 from yade_scripts import build, state  # noqa: E402
 
 EXIT_REFUSED, EXIT_BROKEN, EXIT_INTERRUPTED = 2, 3, 4
@@ -94,14 +94,12 @@ def source_start(source, src):
         if not os.path.exists(final):
             raise params.ParamError(f"source={source} holds no final configuration (schema 1) "
                                     f"and its final scene {final} is missing")
-        O.load(final)
-        start = state.read_start()
+        start = state.start_from_scene(final)
     return start
 
 
 def main(argv):
     import __main__
-    out = None
     try:
         p = params.validate_ramp(params.parse_cli(argv, params.RAMP_SPEC))
         src = runfiles.read_result(p["source"], "source").attrs
@@ -118,8 +116,6 @@ def main(argv):
         cal = contact.calibrate(sp["e"], sp["kn"], sp["ktkn"], sp["dtFrac"], sp["Dr"])
     except (params.ParamError, ValueError, OSError, KeyError) as err:
         print(f"ramp.py: refused: {err}", file=sys.stderr, flush=True)
-        if out is not None:
-            release_lock(out)
         return EXIT_REFUSED
 
     cell, _ = build.chute_scene(sp, cal, sp["verletDist"], [], start=start)
@@ -159,7 +155,6 @@ def main(argv):
                  wall_time=time.time() - wall0,
                  dt=O.dt)
     h5schema.write_ramp(out, attrs, ramp.points, overwrite=bool(p["overwrite"]))
-    release_lock(out)
     if ramp.failure:
         print(f"ramp.py: stopped: {ramp.failure}; points so far in {out}", file=sys.stderr)
         return EXIT_BROKEN
@@ -171,4 +166,8 @@ def main(argv):
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    try:
+        code = main(sys.argv[1:])
+    finally:
+        release_all()               # no <out>.lock is left behind, whatever the exit
+    sys.exit(code)

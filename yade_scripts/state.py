@@ -66,6 +66,18 @@ def read_state(ids, large):
         c_force=np.array(c_force).reshape(m, 2), c_overlap=np.array(c_overlap).reshape(m))
 
 
+def load_scene(path):
+    """Load a saved YADE scene (replacing the current one); return the step it is at."""
+    O.load(path)
+    return O.iter
+
+
+def start_from_scene(path):
+    """Load a saved YADE scene (replacing the current one) and return its :func:`read_start`."""
+    O.load(path)
+    return read_start()
+
+
 def read_start():
     """The current scene's grains (with velocities) and bed as a lib.scene.Start, for a run that
     continues from this state (``init``). Grains in id order, bed disks sorted along x."""
