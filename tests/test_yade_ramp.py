@@ -1,4 +1,6 @@
 """theta ramps from a chute run's final state."""
+import os
+
 import numpy as np
 import pytest
 
@@ -63,3 +65,33 @@ def test_sigterm_keeps_the_windows_so_far(source, tmp_path):
     attrs, pts = h5schema.read_ramp(out)
     assert attrs["status"].startswith("interrupted by SIGTERM after")
     assert 2 <= len(pts["t"]) < 200 and np.all(np.isfinite(pts["I_D"]))
+
+
+@pytest.mark.parametrize("schema", [2, 1])
+def test_a_ramp_starts_from_the_stored_final_state_or_a_schema_1_scene(source, tmp_path, schema):
+    import shutil
+    import h5py
+    src = tmp_path / "src.h5"
+    shutil.copy(source, src)
+    if schema == 2:             # /final alone: no YADE scene file is needed
+        assert h5schema.read_final(src) is not None
+    else:                       # a schema-1 result: its final scene is the start
+        with h5py.File(src, "r+") as f:
+            del f["final"]
+        shutil.copy(h5schema.final_scene(source), h5schema.final_scene(src))
+    out = tmp_path / "r.h5"
+    res = run_yade("yade_scripts/ramp.py", f"source={src}", "rate=0.1", "thetaEnd=21.5",
+                   "window=5", "sampleEvery=0.1", f"out={out}")
+    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
+    attrs, pts = h5schema.read_ramp(out)
+    t_src = h5schema.read_run(source).attrs["t_reached"]
+    assert attrs["t_start"] == pytest.approx(t_src) and pts["t"][0] == pytest.approx(t_src + 2.5, abs=1e-3)
+    assert len(pts["t"]) == 1 and np.isfinite(pts["I_D"][0])
+    v_src = h5schema.read_run(source).timeseries["vx_mean"][-1]
+    assert pts["vx_mean"][0] == pytest.approx(v_src, rel=0.2)        # the flow carried on
+    if schema == 1:
+        os.remove(h5schema.final_scene(src))
+        res = run_yade("yade_scripts/ramp.py", f"source={src}", "rate=0.1", "thetaEnd=21.5",
+                       f"out={tmp_path / 'x.h5'}")
+        assert res.returncode == 2 and "no final configuration" in res.stderr
+        assert not (tmp_path / "x.h5.lock").exists()
