@@ -19,7 +19,9 @@ averaging. The state machine of detectSteady=1, tested in this order after each 
   over that window, and the run is done (no other test runs);
 - **steady**: not yet steady and no trend over the last 3 windows; else frames older than any
   possible window are dropped (**drop_before**);
-- **precision**: steady for at least tAvg and <I_D> known to ``precision``: done;
+- **precision**: steady for at least tAvg and <I_D> known to ``precision``, judged on the honest
+  error of lib.errors.precision_reached (or its block part below half the error floor, where
+  averaging longer cannot help): done;
 - **overlap** (both modes): while averaging, the mean overlap over the window passed
   ``overlapWarn`` (the paper's rigid limit), once.
 
@@ -29,10 +31,10 @@ A run that never becomes steady is averaged over its last tAvg and marked 'not s
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 
+from . import errors
 from . import steady as steady_state
 
 __all__ = ["Event", "RunPolicy", "EVENT_KINDS"]
@@ -136,12 +138,15 @@ class RunPolicy:
             if (self.t_steady is not None and t_now - self.t_steady >= p["tAvg"] - _EPS
                     and i_d_from is not None):
                 i_d, i_d_err = i_d_from(self.t_steady)
-                rel = i_d_err / abs(i_d) if i_d else math.inf
-                if rel <= p["precision"]:
+                done, rel, why = errors.precision_reached("I_D", i_d, i_d_err, p["precision"])
+                if done:
                     self.precision_reached = True
                     events.append(Event("precision", t_now, (
                         f"<I_D> = {i_d:.4g} +- {i_d_err:.2g} (relative {rel:.3g} <= "
-                        f"precision={p['precision']:g}): done")))
+                        f"precision={p['precision']:g}): done") if why == "precision" else (
+                        f"<I_D> = {i_d:.4g} +- {i_d_err:.2g}: relative honest error {rel:.3g}, "
+                        f"the block part below half the error floor (lib.errors), averaging "
+                        f"longer cannot reach precision={p['precision']:g}: done")))
         if len(t) and not self.overlap_warned and self.averaging(t_now):
             # the paper's rigid limit bounds the typical deformation; the largest overlap (a
             # collision in a fast flow) is ~30 times the mean and is recorded, not judged

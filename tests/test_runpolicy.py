@@ -128,3 +128,19 @@ def test_without_detection_the_window_is_the_last_tavg():
     policy = RunPolicy(p_of(detectSteady=0, tEnd=100, tAvg=20))
     assert policy.t_avg_from(30) == 80 and not policy.averaging(79) and policy.averaging(80)
     assert policy.verdict(ts, 100)[0] == "steady" and policy.rigid_limit() == "ok"
+
+
+def test_the_precision_stop_is_judged_on_the_honest_error(monkeypatch):
+    from lib import errors
+    rng = np.random.default_rng(0)
+    t = np.arange(0, 1000, 0.5)
+    ts = series(t, noisy(t, np.full(len(t), 3.0), rng, amp=0.01))
+    p = p_of(detectSteady=1, tEnd=1000, tAvg=100, steadyWindow=50)
+    monkeypatch.setitem(errors.FLOOR, "I_D", 0.05)           # 5 % between scenes
+    # 1 % block error: 5.1 % honest, not 2 %; but averaging longer cannot help: done
+    events = drive(RunPolicy(p), ts, 10.0, lambda t_from: (0.05, 0.0005))
+    assert events[-1][1].kind == "precision" and "error floor" in events[-1][1].message
+    # 3 % block error: neither 2 % nor below half the floor (2.5 %): goes on
+    policy = RunPolicy(p)
+    drive(policy, ts, 10.0, lambda t_from: (0.05, 0.0015))
+    assert not policy.precision_reached
