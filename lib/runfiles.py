@@ -176,13 +176,22 @@ class Checkpoints:
     def exists(self):
         return os.path.exists(self.side) or os.path.exists(self.prev) or bool(self._scenes())
 
-    def commit(self, info: dict, arrays: dict):
-        """Write the sidecar of a scene just saved (``info['scene']``): the newest becomes the
-        previous one (a hard link, so that a newest sidecar exists at every moment), the new one
-        replaces the newest, and scenes neither names are deleted."""
-        info = dict(info, scene=os.path.basename(info["scene"]))
+    def commit(self, info: dict, arrays: dict, save_scene=None):
+        """Save the scene ``info['scene']`` with ``save_scene(path)`` (unless None: saved
+        already), then write the sidecar that names it: the newest becomes the previous one (a
+        hard link, so that a newest sidecar exists at every moment), the new one replaces the
+        newest, and scenes neither names are deleted. A failure (a full disk) leaves no partial
+        files and the older checkpoints as they were."""
+        scene = os.path.join(self.folder, os.path.basename(info["scene"]))
+        info = dict(info, scene=os.path.basename(scene))
         tmp = self.side[:-4] + "-tmp.npz"
-        np.savez(tmp, info=np.array(json.dumps(info)), **arrays)
+        try:
+            if save_scene is not None:
+                save_scene(scene)
+            np.savez(tmp, info=np.array(json.dumps(info)), **arrays)
+        except BaseException:
+            self.discard(scene, tmp)
+            raise
         if os.path.exists(self.side):
             tmp_prev = self.prev[:-4] + "-tmp.npz"
             if os.path.exists(tmp_prev):
@@ -200,6 +209,24 @@ class Checkpoints:
         for scene in self._scenes():
             if scene not in keep:
                 os.remove(scene)
+
+    def discard(self, *paths):
+        """Remove the files of a checkpoint that failed half-way (a scene no sidecar names)."""
+        named = {g.scene for g in self.readable()[0]}
+        for path in paths:
+            if os.path.exists(path) and path not in named:
+                os.remove(path)
+
+    def what_is_kept(self, not_saved=None):
+        """What a run whose result could not be written leaves, in words: its finished
+        checkpoint, or (``not_saved``: why that failed) the last one, or nothing."""
+        if not_saved is None:
+            return (f"the finished run is kept in its checkpoint {self.side}: free the place, "
+                    f"then resume=1 writes the result without simulating again")
+        good = self.readable()[0]
+        last = (f"the last checkpoint {good[0].sidecar} (t={good[0].info['t']:.5g}) is kept: "
+                f"resume=1 continues from it") if good else "nothing of this run is kept"
+        return f"the finished run could not be checkpointed either ({_first_line(not_saved)}); {last}"
 
     def _read(self, sidecar):
         """A :class:`Saved`, or the reason (str) why ``sidecar`` cannot be used."""

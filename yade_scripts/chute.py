@@ -131,11 +131,11 @@ class Chute:
         """Checkpoint: the scene, then the sidecar naming it; ``finished`` (dict: status and
         this session's wall time and steps) marks the end of the run, ready to be written."""
         name = ckpts.scene_name(O.iter, finished=bool(finished))
-        O.save(name)
         info = dict(p=self.p, meta=self.meta, cell=self.cell.__dict__, wall=wall, iter=O.iter,
                     t=O.time, scene=name, finished=finished, **self.policy.state())
         ckpts.commit(info, {**{f"acc_{k}": v for k, v in self.acc.state().items()},
-                            **{f"ts_{k}": np.asarray(v, float) for k, v in self.series.items()}})
+                            **{f"ts_{k}": np.asarray(v, float) for k, v in self.series.items()}},
+                     save_scene=O.save)
         print(f"checkpoint at t={O.time:.5g} -> {name}", flush=True)
 
     def result(self, status):
@@ -212,18 +212,17 @@ def main(argv):
 def finish(chute, ckpts, out, status, already_saved):
     """Checkpoint the finished run, write its result, then its final scene; remove the
     checkpoint once the result is written. Returns the exit code."""
-    kept = "its checkpoint"
+    not_saved = None
     if not already_saved:
         try:
             chute.save(ckpts, chute.wall_before + chute.wall_session, finished=dict(
                 status=status, wall_session=chute.wall_session, steps_session=chute.steps_session))
         except Exception as err:
-            kept = "no finished checkpoint (" + str(err).splitlines()[0] + "), the last periodic one"
+            not_saved = err
     try:
         runfiles.write_result(out, chute.result(status), overwrite=bool(chute.p["overwrite"]))
     except runfiles.WriteFailure as err:
-        print(f"chute.py: {err}; the run is kept in {kept} ({ckpts.side}): free the place, then "
-              f"resume=1 writes the result", file=sys.stderr, flush=True)
+        print(f"chute.py: {err}; {ckpts.what_is_kept(not_saved)}", file=sys.stderr, flush=True)
         return EXIT_UNWRITTEN
     if chute.failure is None:
         try:
