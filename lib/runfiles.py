@@ -375,18 +375,39 @@ def assemble(p, meta, cal, policy, series, acc, large, status, clock, final, ver
     return run
 
 
+def result_bytes(run):
+    """An upper bound (bytes) of the size of ``run``'s HDF5 file: its arrays uncompressed plus
+    1 MiB for HDF5's metadata and the attributes (a 1000-grain result is ~0.3 MB)."""
+    arrays = list(run.timeseries.values())
+    if run.profiles is not None:
+        arrays += [v for v in vars(run.profiles).values() if isinstance(v, np.ndarray)]
+        arrays += list((run.profiles.blocks or {}).values())
+    if run.final is not None:
+        f = run.final
+        arrays += [f.grains.pos, f.grains.d, f.vel, f.omega, f.bed.x, f.bed.d]
+    return int(sum(np.asarray(a).nbytes for a in arrays) * 1.1) + (1 << 20)
+
+
 def write_result(out, run, overwrite):
     """h5schema.write_run, with any failure to write raised as :class:`WriteFailure` naming the
-    file and the reason. With ``$CHUTE_FAIL_WRITE`` set it fails as a full disk would, after
-    the run (tests of the finished checkpoint)."""
+    file and the reason. The free space is checked first (:func:`result_bytes`): HDF5 meeting a
+    full disk may crash the process instead of raising. With ``$CHUTE_FAIL_WRITE`` set it fails
+    as a full disk would, after the run (tests of the finished checkpoint)."""
     try:
         if os.environ.get(FAIL_WRITE_ENV):
             raise OSError(errno.ENOSPC, f"injected by ${FAIL_WRITE_ENV}")
+        folder = os.path.dirname(os.path.abspath(out))
+        st = os.statvfs(folder)
+        need, free = result_bytes(run), st.f_bavail * st.f_frsize
+        if free < need:
+            raise OSError(errno.ENOSPC, f"{free // 1024} kB free in {folder}, the result "
+                                        f"needs up to {need // 1024} kB")
         h5schema.write_run(out, run, overwrite=overwrite)
-    except OSError as err:
-        why = os.strerror(err.errno) if err.errno else _first_line(err)
-        if FAIL_WRITE_ENV in str(err):
-            why += f" (injected by ${FAIL_WRITE_ENV})"
+    except (OSError, RuntimeError) as err:      # h5py raises RuntimeError for some I/O errors
+        errno_ = getattr(err, "errno", None)
+        why = os.strerror(errno_) if errno_ else _first_line(err)
+        if errno_ and err.strerror and not err.strerror.startswith(("[Errno", "Can't", "Unable")):
+            why += f": {err.strerror}"          # our own detail (free space, injection)
         raise WriteFailure(f"the result {out} could not be written ({why})") from None
 
 

@@ -160,13 +160,31 @@ def test_the_result_place_is_checked_before_anything_is_built(tmp_path, tmpfs):
 
 
 def test_a_full_disk_at_the_end_exits_5_and_keeps_what_it_can(tmp_path, tmpfs):
-    full = tmpfs(size="40k")
+    # room for the checkpoints (~60 kB each) but not for the result (the free-space check asks
+    # for its arrays plus 1 MiB): the finished run is checkpointed, exit 5, and once there is
+    # room resume=1 writes the result without simulating again
+    full = tmpfs(size="512k")
     out = full / "r.h5"
-    res = chute(*TINY, f"out={out}")
+    res = chute(*TINY, "ckptEvery=1e-9", f"out={out}")
     assert res.returncode == 5, res.stdout[-1500:] + res.stderr[-1500:]
-    last = res.stderr.strip().splitlines()[-1]
-    assert "could not be written (No space left on device)" in last and "resume=1" in last
-    assert not out.exists() and not [f for f in os.listdir(full) if f.startswith(".tmp")]
+    last = [ln for ln in res.stderr.splitlines() if ln.startswith("chute.py:")][-1]
+    assert f"the result {out} could not be written (No space left on device: " in last
+    assert "the finished run is kept in its checkpoint" in last and "resume=1" in last
+    assert not out.exists() and not [f for f in os.listdir(full) if "tmp" in f]
+    subprocess.run(["mount", "-o", "remount,size=4m", str(full)], check=True)
+    again = chute(*TINY, "ckptEvery=1e-9", f"out={out}", "resume=1")
+    assert again.returncode == 0, again.stdout[-1500:] + again.stderr[-1500:]
+    assert "writing its result" in again.stdout and not progress_lines(again)
+    assert h5schema.read_run(out).attrs["status"] == "complete"
+    # no room even for a checkpoint: the run goes on, and says at the end what is kept
+    tiny = tmpfs(size="40k")
+    res = chute(*TINY, "ckptEvery=1e-9", f"out={tiny / 'r.h5'}")
+    assert res.returncode == 5, res.stdout[-1500:] + res.stderr[-1500:]
+    assert "warning: checkpoint not saved" in res.stderr
+    last = [ln for ln in res.stderr.splitlines() if ln.startswith("chute.py:")][-1]
+    assert "the finished run could not be checkpointed either" in last
+    assert ("the last checkpoint" in last) or ("nothing of this run is kept" in last)
+    assert not [f for f in os.listdir(tiny) if "tmp" in f or f.endswith(".lock")]
 
 
 @pytest.mark.parametrize("args, words", [

@@ -135,7 +135,7 @@ class Chute:
                     t=O.time, scene=name, finished=finished, **self.policy.state())
         ckpts.commit(info, {**{f"acc_{k}": v for k, v in self.acc.state().items()},
                             **{f"ts_{k}": np.asarray(v, float) for k, v in self.series.items()}},
-                     save_scene=O.save)
+                     save_scene=state.save_scene)
         print(f"checkpoint at t={O.time:.5g} -> {name}", flush=True)
 
     def result(self, status):
@@ -226,7 +226,7 @@ def finish(chute, ckpts, out, status, already_saved):
         return EXIT_UNWRITTEN
     if chute.failure is None:
         try:
-            O.save(h5schema.final_scene(out))
+            state.save_scene(h5schema.final_scene(out))
         except Exception as err:                   # the result holds the final state (/final)
             print(f"chute.py: warning: final scene not saved ({err})", file=sys.stderr, flush=True)
     ckpts.remove()

@@ -3,6 +3,8 @@
 Bodies are told apart by ``groupMask``: small grains SMALL, large grains LARGE, bed disks BED.
 All three share bit 1, because YADE's collider only pairs bodies whose masks share a bit.
 """
+import gzip
+
 import numpy as np
 from yade import O
 
@@ -64,6 +66,15 @@ def read_state(ids, large):
         mass=mass, large=large,
         c_pos1=np.array(c_pos1).reshape(m, 2), c_branch=np.array(c_branch).reshape(m, 2),
         c_force=np.array(c_force).reshape(m, 2), c_overlap=np.array(c_overlap).reshape(m))
+
+
+def save_scene(path):
+    """O.save(path) for a .yade.gz path, written by Python: the same gzip-compressed binary
+    archive (O.sceneToString), but a full disk raises OSError here, where O.save spins or
+    crashes."""
+    data = O.sceneToString()
+    with gzip.open(path, "wb", compresslevel=6) as g:
+        g.write(data)
 
 
 def load_scene(path):
