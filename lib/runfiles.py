@@ -390,19 +390,25 @@ def result_bytes(run):
 
 def write_result(out, run, overwrite):
     """h5schema.write_run, with any failure to write raised as :class:`WriteFailure` naming the
-    file and the reason. The free space is checked first (:func:`result_bytes`): HDF5 meeting a
-    full disk may crash the process instead of raising. With ``$CHUTE_FAIL_WRITE`` set it fails
-    as a full disk would, after the run (tests of the finished checkpoint)."""
+    file and the reason (:func:`guarded_write`)."""
+    guarded_write(out, lambda: h5schema.write_run(out, run, overwrite=overwrite), result_bytes(run))
+
+
+def guarded_write(out, write, need):
+    """``write()`` the file ``out`` once ``need`` bytes are known to be free in its folder:
+    HDF5 meeting a full disk may crash the process instead of raising. Any failure is raised as
+    :class:`WriteFailure`. With ``$CHUTE_FAIL_WRITE`` set it fails as a full disk would (tests
+    of what a run keeps when its result cannot be written)."""
     try:
         if os.environ.get(FAIL_WRITE_ENV):
             raise OSError(errno.ENOSPC, f"injected by ${FAIL_WRITE_ENV}")
         folder = os.path.dirname(os.path.abspath(out))
         st = os.statvfs(folder)
-        need, free = result_bytes(run), st.f_bavail * st.f_frsize
+        free = st.f_bavail * st.f_frsize
         if free < need:
             raise OSError(errno.ENOSPC, f"{free // 1024} kB free in {folder}, the result "
                                         f"needs up to {need // 1024} kB")
-        h5schema.write_run(out, run, overwrite=overwrite)
+        write()
     except (OSError, RuntimeError) as err:      # h5py raises RuntimeError for some I/O errors
         errno_ = getattr(err, "errno", None)
         why = os.strerror(errno_) if errno_ else _first_line(err)

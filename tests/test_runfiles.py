@@ -108,8 +108,19 @@ def test_injected_write_failure_names_the_file(tmp_path, monkeypatch):
     monkeypatch.setenv(runfiles.FAIL_WRITE_ENV, "1")
     with pytest.raises(runfiles.WriteFailure, match=r"the result .*r.h5 could not be written "
                                                     r"\(No space left on device"):
-        runfiles.write_result(str(tmp_path / "r.h5"), None, overwrite=False)
+        runfiles.guarded_write(str(tmp_path / "r.h5"), lambda: pytest.fail("written"), 0)
     assert os.listdir(tmp_path) == []
+
+
+def test_too_little_room_is_a_write_failure_before_anything_is_written(tmp_path):
+    with pytest.raises(runfiles.WriteFailure, match=r"No space left on device: \d+ kB free in .*"
+                                                    r"the result needs up to"):
+        runfiles.guarded_write(str(tmp_path / "r.h5"), lambda: pytest.fail("written"), 1 << 60)
+
+    def h5py_fails():
+        raise RuntimeError("Can't decrement id ref count (file write failed: ...)")
+    with pytest.raises(runfiles.WriteFailure, match=r"\(Can't decrement id ref count"):
+        runfiles.guarded_write(str(tmp_path / "r.h5"), h5py_fails, 0)
 
 
 def bad_files(tmp_path):

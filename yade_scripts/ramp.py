@@ -13,7 +13,8 @@ every ``sampleEvery`` and summarised by lib.rheology.flow_point (errors from ``n
 blocks inside the window). Parameters: lib/params.py RAMP_SPEC. Result: lib/h5schema.py
 write_ramp. Exit codes as chute.py: 0 complete, 2 refused, 3 numerically broken, 4 interrupted
 by SIGTERM/SIGINT at the end of a window (in both of the last cases the windows so far are
-written; a ramp has no checkpoint: it is run again).
+written; a ramp has no checkpoint: it is run again), 5 the result could not be written (a
+full disk, say; the message says why).
 """
 import math
 import os
@@ -31,7 +32,7 @@ from lib.profiles import ProfileAccumulator  # noqa: E402
 from lib.runcontrol import hold_lock, release_all, stop_on_signal  # noqa: E402
 from yade_scripts import build, state  # noqa: E402
 
-EXIT_REFUSED, EXIT_BROKEN, EXIT_INTERRUPTED = 2, 3, 4
+EXIT_REFUSED, EXIT_BROKEN, EXIT_INTERRUPTED, EXIT_UNWRITTEN = 2, 3, 4, 5
 
 
 class Ramp:
@@ -154,7 +155,13 @@ def main(argv):
                  theta_start=float(src["theta"]), t_start=ramp.t0 + ramp.t_offset,
                  wall_time=time.time() - wall0,
                  dt=O.dt)
-    h5schema.write_ramp(out, attrs, ramp.points, overwrite=bool(p["overwrite"]))
+    try:
+        runfiles.guarded_write(out, lambda: h5schema.write_ramp(
+            out, attrs, ramp.points, overwrite=bool(p["overwrite"])), 1 << 20)
+    except runfiles.WriteFailure as err:
+        print(f"ramp.py: {err}; the ramp is lost (a ramp has no checkpoint): run it again",
+              file=sys.stderr, flush=True)
+        return EXIT_UNWRITTEN
     if ramp.failure:
         print(f"ramp.py: stopped: {ramp.failure}; points so far in {out}", file=sys.stderr)
         return EXIT_BROKEN
