@@ -64,10 +64,11 @@ def test_straightforward_baseline_runs(tmp_path):
 def test_stress_outcomes(tmp_path):
     table = tmp_path / "stress.table"
     table.write_text(
-        "description Sr H L theta kn e dtFrac detectSteady tEnd tAvg sampleEvery nBlocks\n"
-        "fine 0 8 15 22 1e4 0.1 0.1 0 2 1 0.05 4\n"
-        "too-soft = = = = 100 = 0.1 0 20 10 0.25 4\n"
-        "too-damped = = = = 1e4 0.01 0.1 0 2 1 0.05 4\n")
+        "description Sr H L theta kn e dtFrac detectSteady tEnd tAvg sampleEvery nBlocks init\n"
+        "fine 0 8 15 22 1e4 0.1 0.1 0 2 1 0.05 4 *\n"
+        "too-soft = = = = 100 = 0.1 0 20 10 0.25 4 *\n"
+        "refused = = = = 1e4 0.1 0.1 0 2 1 0.05 4 'no-such-start.h5'\n")
+    # 'refused': chute.py refuses it at its start (its init= file is missing)
     res = py("campaigns/run", str(table), "--out", str(tmp_path / "s"))
     assert res.returncode == 1                     # two jobs did not complete
     out = py("benchmarks/outcomes.py", str(table), str(tmp_path / "s"))
@@ -75,4 +76,11 @@ def test_stress_outcomes(tmp_path):
     rows = {ln.split("|")[1].strip(): ln for ln in out.stdout.splitlines() if ln.startswith("| ")}
     assert "| ran |" in rows["fine"] and "complete" in rows["fine"]
     assert "| stopped |" in rows["too-soft"] and "overlap" in rows["too-soft"]
-    assert "| refused |" in rows["too-damped"] and "e=0.01" in rows["too-damped"]
+    assert "| refused |" in rows["refused"] and "no-such-start.h5: no such file" in rows["refused"]
+    # a row that cannot be calibrated refuses the whole table before any job (issue 13)
+    damped = tmp_path / "damped.table"
+    damped.write_text(table.read_text().replace("refused = = = = 1e4 0.1", "too-damped = = = = 1e4 0.01")
+                      .replace("'no-such-start.h5'", "*"))
+    res = py("campaigns/run", str(damped), "--out", str(tmp_path / "d"))
+    assert res.returncode == 2 and "damped.table:4: e=0.01 at dtFrac=0.1 cannot be calibrated" in res.stderr
+    assert not (tmp_path / "d").exists()
