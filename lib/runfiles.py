@@ -3,7 +3,7 @@ where a run starts from, its checkpoints, and the result itself (numpy/h5py only
 
 Next to the result ``<stem>.h5`` (lib.h5schema) a run keeps, while it is unfinished, the
 checkpoint of :class:`Checkpoints`: the newest sidecar ``<stem>.ckpt.npz`` and the one before
-it ``<stem>.ckpt-prev.npz``, each naming its scene ``<stem>.ckpt-<iter>.yade.gz`` by its file
+it ``<stem>.ckpt-prev.npz``, each naming its scene ``<stem>.ckpt-<iter>[-end].yade.gz`` by its file
 name only, so that a run folder can be moved and resumed. A damaged newest checkpoint (a kill
 mid-write cannot make one, a full disk or a copy can) falls back to the previous one.
 
@@ -34,9 +34,10 @@ import numpy as np
 from . import batch, contact, h5schema, inputs, params, rheology, summary
 from .profiles import ProfileAccumulator, widen_errors
 
-__all__ = ["check_out", "existing", "start_of_init", "Checkpoints", "Saved", "resume_conflicts",
-           "assemble", "write_result", "git_commit", "WriteFailure", "FAIL_WRITE_ENV",
-           "checked_params"]
+__all__ = ["checked_params", "check_out", "existing", "start_of_init", "read_result",
+           "Checkpoints", "Saved", "resume_conflicts", "Clock", "assemble", "i_d_from",
+           "write_result", "guarded_write", "result_bytes", "WriteFailure", "FAIL_WRITE_ENV",
+           "git_commit"]
 
 #: set to anything in the environment, the result writer fails as a full disk would (tests)
 FAIL_WRITE_ENV = "CHUTE_FAIL_WRITE"
