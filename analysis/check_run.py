@@ -19,7 +19,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 import numpy as np  # noqa: E402
 
-from lib import aggregate, h5schema, rheology  # noqa: E402
+from lib import aggregate, inputs, rheology, summary  # noqa: E402
 
 
 def main(argv=None):
@@ -27,11 +27,15 @@ def main(argv=None):
     ap.add_argument("run")
     ap.add_argument("--bins", default=None, help="bulk range lo:hi in d_s (default: the central part)")
     a = ap.parse_args(argv)
-    run = h5schema.read_run(a.run)
+    try:
+        run = inputs.read_run(a.run)
+    except inputs.BadInput as err:
+        print(inputs.report("check_run.py", err), file=sys.stderr)
+        return 1
     at, pr, ts = run.attrs, run.profiles, run.timeseries
     print(f"{a.run}: status {at['status']}, {at['steady']}; Dr={at['Dr']:g} Sr={at['Sr']:g} "
           f"theta={at['theta']:g} H={at['H']:g} kn={at['kn']:g} dtFrac={at['dtFrac']:g}")
-    t_from = at.get("t_avg_from", at["tEnd"] - at["tAvg"])
+    t_from = summary.averaging_window(at)[0]
     row = aggregate.summarise(run)
     print(f"mean v_x over t >= {t_from:g}: {row['vx_mean']:.4f} +- {row['vx_mean_err']:.4f} "
           f"(drift between halves {at.get('vx_drift', np.nan):.3%}); "
@@ -77,4 +81,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -24,16 +24,15 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from lib import aggregate, benchmark, h5schema, rheology  # noqa: E402
+from lib import aggregate, benchmark, inputs, rheology, summary  # noqa: E402
 
 QUANTITIES = (("vx_mean", "<v_x>"), ("I_D", "<I_D>"), ("mu_star", "<mu*>"), ("I", "<I>"),
               ("D_central", "<D> (central part)"))
 
 
 def averaging_window(a):
-    """(t_from, t_to) of a run's averaging window (t0)."""
-    t_to = float(a.get("t_reached", a["tEnd"]))
-    return float(a.get("t_avg_from", t_to - a["tAvg"])), t_to
+    """(t_from, t_to) of a run's averaging window (t0): lib.summary.averaging_window."""
+    return summary.averaging_window(a)
 
 
 def summary_rows(runs, labels):
@@ -118,7 +117,15 @@ def main(argv=None):
     labels = a.labels.split(",") if a.labels else [os.path.basename(r)[:-3] for r in a.runs]
     if len(labels) != len(a.runs):
         ap.error(f"{len(labels)} labels for {len(a.runs)} runs")
-    runs = [h5schema.read_run(r) for r in a.runs]
+    runs, bad = [], []
+    for r in a.runs:
+        try:
+            runs.append(inputs.read_run(r))
+        except inputs.BadInput as err:
+            print(inputs.report("compare_runs.py", err), file=sys.stderr)
+            bad.append(r)
+    if bad:
+        return 1
     os.makedirs(a.out, exist_ok=True)
     plot(runs, labels, os.path.join(a.out, a.name + ".png"))
     text = markdown(summary_rows(runs, labels))

@@ -8,7 +8,7 @@ DIRs hold chute results and theta-ramp results (.h5). Writes to FIGDIR:
 - fig2b.png: v_x(y) of each mixture (line, with error band) against the quasi-monodisperse
   flow at the same slope (circles), and D(y) (grey, top axis), one panel per mixture (Fig. 2b);
 - fig3a.png: I_D(y) of each mixture against the quasi-monodisperse I(y) (Fig. 3a), with the
-  central part 5 <= y <= H - 5 shaded;
+  central part (lib.rheology.central_part) shaded;
 - fig3b.png and friction_law.csv: mu*(I_D) and the fits of eq. (7) (analysis/friction_law.py);
 - collapse.png: I_D(y) / I_mono and I(y) / I_mono against D(y) over the central part of
   each mixture at --theta, the quasi-monodisperse I taken at the same pressure
@@ -38,7 +38,10 @@ import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
 
 from analysis import friction_law  # noqa: E402
-from lib import aggregate, friction, h5schema, results, rheology  # noqa: E402
+from lib import aggregate, friction, inputs, rheology  # noqa: E402
+
+#: input files that could not be read (reported on stderr; main exits 1)
+BAD = []
 
 
 def find_files(dirs):
@@ -55,9 +58,14 @@ def steady_runs(files, theta, skipped=None):
     runs there are unusable go to ``skipped`` {key: reason} if given."""
     found = {}
     for f in files:
-        if results.kind_of(f) != "run":
+        try:
+            if inputs.kind_of(f) != "chute run":
+                continue
+            run = inputs.read_run(f)
+        except inputs.BadInput as err:
+            print(inputs.report("paper_figures.py", err), file=sys.stderr)
+            BAD.append(f)
             continue
-        run = h5schema.read_run(f)
         a = run.attrs
         if abs(a["theta"] - theta) > 1e-6:
             continue
@@ -197,8 +205,10 @@ def fig3a(runs, path, theta):
             m = mono.profiles
             lm = rheology.local_rheology(m.y, m.nu_s, m.nu_l, m.vx, m.sigma, 1.0)
             ax.plot(lm["I"], m.y, "o", mfc="none", color="k", ms=3, label="mono")
-        h = rheology.flow_height(pr.edges, pr.nu)[0]
-        ax.axhspan(5, h - 5, color="tab:orange", alpha=0.1)
+        central = rheology.central_part(pr)[2]
+        if central.any():
+            ax.axhspan(pr.edges[:-1][central].min(), pr.edges[1:][central].max(),
+                       color="tab:orange", alpha=0.1)
         ax.set_xlim(0, 0.6)
         ax.set_title(f"Dr={key[0]:g}, Sr={key[1]:g}", fontsize=9)
         ax.set_xlabel("inertial number")
@@ -238,7 +248,7 @@ def fig_collapse(runs, path, theta):
         axis.set_major_locator(matplotlib.ticker.FixedLocator(ticks))
         axis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
         axis.set_minor_locator(matplotlib.ticker.NullLocator())
-    ax.set_xlabel(r"$\mathcal{D}(y)$ (eq. 4), central part $5 \leq y \leq H-5$")
+    ax.set_xlabel(r"$\mathcal{D}(y)$ (eq. 4), central part of each layer")
     ax.set_ylabel(r"ratio to the quasi-monodisperse $I$ at the same $P$")
     ax.set_title(f"Does I_D collapse? theta={theta:g} deg", fontsize=10)
     ax.legend(fontsize=6.5, ncol=2)
@@ -344,7 +354,12 @@ def main(argv=None):
     fig_phi_b(fits, os.path.join(a.out, "phi_b.png"))
     table(runs, fits, os.path.join(a.out, "paper_table.md"), a.theta, skipped)
     print(f"figures and table in {a.out}")
+    if BAD:
+        print(f"paper_figures.py: {len(BAD)} file(s) could not be read: {', '.join(BAD)}",
+              file=sys.stderr)
+        return 1
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -69,7 +69,7 @@ DATASETS = {
 RAMP_DATASETS = {
     "ramp/t": ("W", "t0", "middle of the window"),
     "ramp/theta": ("W", "deg", "mean slope angle over the window"),
-    "ramp/I_D": ("W", "1", "<I_D> over 5 <= y <= H-5 (eq. 6)"),
+    "ramp/I_D": ("W", "1", "<I_D> over the central part (lib.rheology.central_part; eq. 6)"),
     "ramp/I_D_err": ("W", "1", "its standard error (blocks within the window)"),
     "ramp/mu_star": ("W", "1", "<mu*> = <tau/P> over the same bins"),
     "ramp/mu_star_err": ("W", "1", "its standard error"),

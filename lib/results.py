@@ -19,7 +19,7 @@ import shutil
 import h5py
 import numpy as np
 
-from . import h5schema, summary
+from . import h5schema, inputs, summary
 from .scene import Bed, Grains, Start
 
 __all__ = ["finished", "kind_of", "upgraded", "start_to_npz", "start_from_npz", "bring",
@@ -27,17 +27,16 @@ __all__ = ["finished", "kind_of", "upgraded", "start_to_npz", "start_from_npz", 
 
 
 def kind_of(path):
-    """'run', 'ramp', or None (not a result: a summary table, a temporary or unreadable file)."""
+    """'run', 'ramp', or None (not a result: a summary table, a temporary, unreadable or
+    foreign file); lib.inputs.kind_of tells the kinds apart."""
     name = os.path.basename(path)
     if name.startswith((".tmp", "summary")) or not name.endswith(".h5"):
         return None
     try:
-        with h5py.File(path, "r") as f:
-            if f.attrs.get("kind") == "theta ramp":
-                return "ramp"
-            return "run" if "timeseries" in f else None
-    except OSError:
+        kind = inputs.kind_of(path)
+    except inputs.BadInput:
         return None
+    return {"chute run": "run", "theta ramp": "ramp"}.get(kind)
 
 
 def finished(directory):

@@ -105,3 +105,22 @@ def test_ramp_vs_steady_on_bad_files(tmp_path, bad):
     # a chute result where the ramp should be: named as such
     res = script("ramp_vs_steady.py", tmp_path / "s.h5", tmp_path / "s.h5")
     assert res.returncode == 1 and "a chute run file, not a theta-ramp result" in res.stderr
+
+
+@pytest.mark.parametrize("name", ["check_run.py", "compare_runs.py"])
+def test_check_and_compare_runs_name_a_bad_file_in_one_line(bad, name, tmp_path):
+    for case, (path, words) in bad.items():
+        args = [path] if name == "check_run.py" else [path, path, "--out", tmp_path / "c"]
+        res = script(name, *args)
+        assert res.returncode == 1, (case, res.stderr[-500:])
+        assert "Traceback" not in res.stderr and words in res.stderr.strip().splitlines()[0]
+
+
+def test_paper_figures_carries_on_past_a_bad_file_and_exits_1(bad, tmp_path):
+    run, _ = bagnold_run(17, sr=0.5, dr=4.0)
+    h5schema.write_run(tmp_path / "good.h5", run)
+    res = script("paper_figures.py", bad["truncated"][0], bad["text"][0], tmp_path / "good.h5",
+                 "--out", tmp_path / "fig")
+    assert res.returncode == 1 and "Traceback" not in res.stderr
+    assert "truncated HDF5 file" in res.stderr and "not an HDF5 file" in res.stderr
+    assert (tmp_path / "fig" / "fig2b.png").exists()
