@@ -142,7 +142,7 @@ SPEC: tuple[Param, ...] = (
 #: Parameters of a theta-ramp run (yade_scripts/ramp.py), which continues a chute run's final
 #: state: the mixture and contact parameters are the source run's.
 RAMP_SPEC: tuple[Param, ...] = (
-    Param("source", "", "path", None, None, "complete chute result (.h5) whose .final.yade.gz is the start",
+    Param("source", "", "path", None, None, "complete chute result (.h5) whose final configuration (/final; schema 1: its .final.yade.gz) is the start",
           kind=str),
     Param("rate", 0.01, "deg/t0", -1.0, 1.0, "d theta / dt of the ramp (sign sets the direction)"),
     Param("thetaEnd", 25.0, "deg", 0.0, 45.0, "slope angle at which the ramp stops", lo_open=True,
