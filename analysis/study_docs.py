@@ -236,6 +236,38 @@ def _blocking_growth(run, s, counts=(20, 4)):
     return float(err[1] / err[0])
 
 
+def replica_scenes(runs):
+    """{quantity: [(values, stated errors before the error model), ...]}, one pair per scene
+    with at least two replicas: what lib.replicas.calibrate takes."""
+    out = {q: [] for q in replicas.QUANTITIES}
+    for members in replicas.group((r.attrs, r) for _, r in runs).values():
+        if len(members) < 2:
+            continue
+        raw = [summary.flow_summary(r, honest=False) for r in members]
+        for q in replicas.QUANTITIES:
+            out[q].append((np.array([x[q] for x in raw]), np.array([x[q + "_err"] for x in raw])))
+    return out
+
+
+def error_model_table(runs):
+    """Markdown: per quantity, the pooled chi2/dof of the replicas against their stated errors,
+    its 95 % upper bound, the floor the replicas call for and the one in force (lib.errors)."""
+    scenes = replica_scenes(runs)
+    wanted = replicas.calibrate(scenes)
+    lines = ["| quantity | scenes | pooled χ²/dof | 95 % upper bound | floor from the replicas "
+             "| floor in force (lib/errors.py) |", "|---|---|---|---|---|---|"]
+    for q, sc in scenes.items():
+        st = [replicas.scatter(x, e) for x, e in sc]
+        st = [x for x in st if x.dof > 0 and math.isfinite(x.chi2)]
+        if not st:
+            continue
+        chi2, dof = sum(x.chi2 for x in st), sum(x.dof for x in st)
+        bound = float(replicas.sps.chi2.ppf(0.975, dof) / dof)
+        lines.append(f"| {q} | {len(st)} | {chi2 / dof:.2f} | {bound:.2f} | "
+                     f"{wanted.get(q, 0):.2g} | {errors.FLOOR.get(q, 0):.2g} |")
+    return "\n".join(lines)
+
+
 def replica_diagnostics(runs):
     """Markdown: per replica of each scene, its averaging window, the correlation widening,
     the blocking growth of <v_x>'s error, its basal slip and its bed's roughness (mean height
@@ -284,6 +316,7 @@ def blocks(dirs):
         (STUDY, "data"): f"`{os.path.relpath(dirs[0], ROOT)}`: {size_text}.",
         (BENCHMARK, "replicas"): replica_table(runs),
         (BENCHMARK, "replica-diagnostics"): replica_diagnostics(runs),
+        (BENCHMARK, "error-model"): error_model_table(runs),
     }
 
 

@@ -24,7 +24,7 @@ from scipy import stats as sps
 from . import params
 
 __all__ = ["Scatter", "scatter", "scene_key", "group", "pooled_factor", "relative_floor",
-           "combine", "QUANTITIES"]
+           "combine", "calibrate", "QUANTITIES"]
 
 #: flow-summary quantities compared between replicas (names of lib.h5schema.SUMMARY)
 QUANTITIES = ("I_D", "I", "mu_star", "nu_bulk", "vx_mean", "D_central", "y_large",
@@ -136,3 +136,25 @@ def combine(values, errors) -> tuple[float, float]:
     stated = float(np.sqrt(np.nansum(s ** 2)) / len(x))
     spread = float(np.std(x, ddof=1) / math.sqrt(len(x))) if len(x) > 1 else math.nan
     return float(np.mean(x)), float(np.nanmax([stated, spread]))
+
+
+def calibrate(scenes_by_quantity, digits=2):
+    """{quantity: relative floor} for lib.errors.FLOOR from replicas: for each quantity,
+    ``scenes_by_quantity[q]`` = [(values (R,), stated errors (R,)), ...] one pair per scene.
+    A floor is set only where the pooled chi2/dof of the stated errors lies above its 95 %
+    range (an excess the replicas show beyond chance); it is :func:`relative_floor`, rounded
+    to ``digits`` significant figures (up, so that it covers)."""
+    out = {}
+    for q, scenes in scenes_by_quantity.items():
+        sc = [scatter(x, s) for x, s in scenes]
+        sc = [s for s in sc if s.dof > 0 and math.isfinite(s.chi2)]
+        if not sc:
+            continue
+        chi2, dof = sum(s.chi2 for s in sc), sum(s.dof for s in sc)
+        if chi2 / dof <= sps.chi2.ppf(0.975, dof) / dof:
+            continue
+        f = relative_floor(scenes)
+        if f > 0:
+            scale = 10 ** (math.floor(math.log10(f)) - digits + 1)
+            out[q] = math.ceil(f / scale) * scale
+    return out

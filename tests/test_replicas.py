@@ -73,3 +73,15 @@ def test_aggregate_combines_the_seeds_of_one_scene():
     three = next(r for r in out if r["theta"] == 17.0)
     assert three["R"] == 3 and three["seeds"] == "1 2 3"
     assert three["I_D"] == pytest.approx(0.032) and three["I_D_err"] == pytest.approx(0.01 * np.sqrt(3) / 3)
+
+
+def test_calibrate_sets_a_floor_only_where_the_excess_is_significant():
+    rng = np.random.default_rng(6)
+    quenched, honest = [], []
+    for m in np.linspace(1, 2, 6):
+        own = m * (1 + 0.05 * rng.normal(size=4))
+        quenched.append((own + 0.005 * m * rng.normal(size=4), np.full(4, 0.005 * m)))
+        honest.append((m + 0.01 * rng.normal(size=4), np.full(4, 0.01)))
+    floors = replicas.calibrate({"vx_mean": quenched, "I_D": honest})
+    assert set(floors) == {"vx_mean"} and 0.02 < floors["vx_mean"] < 0.1
+    assert floors["vx_mean"] == float(f"{floors['vx_mean']:.2g}")

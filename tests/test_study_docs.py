@@ -55,3 +55,9 @@ def test_tables_from_synthetic_results_of_two_seeds(tmp_path):
     assert "| Dr 4 Sr 0.5 17° | I_D | 2 |" in rep and "| mono 17° | vx_mean | 2 |" in rep
     diag = gen[(study_docs.BENCHMARK, "replica-diagnostics")]
     assert "| Dr 4 Sr 0.5 17° | 2 |" in diag
+
+
+def test_the_error_model_in_force_is_the_one_the_committed_replicas_give():
+    from lib import errors, replicas
+    runs = study_docs.load(study_docs.DEFAULT_RESULTS)
+    assert replicas.calibrate(study_docs.replica_scenes(runs)) == errors.FLOOR
