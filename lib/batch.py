@@ -14,7 +14,14 @@ import os
 
 from . import contact, params
 
-__all__ = ["read_table", "job_params", "job_name", "write_table", "differing_params"]
+__all__ = ["read_table", "job_params", "job_name", "write_table", "differing_params", "job_cost",
+           "ramp_cost", "RATE"]
+
+#: particle-steps per second of one core (3.0e6: measured at the default contacts and step on
+#: the development machine with the other core busy, single-threaded YADE 2023.02a, including
+#: sampling: 2.9e6 for 1508 grains, 3.2e6 for 801; benchmarks/mono.table and bi.table, rows
+#: kn1e5-dt0.1)
+RATE = 3.0e6
 
 
 def read_table(path):
@@ -104,3 +111,22 @@ def differing_params(attrs, p):
     if not saved["detectSteady"] and not p["detectSteady"]:
         ignored |= set(params.DETECTION)          # unused without steady detection
     return {k: (saved[k], p[k]) for k in p if k not in ignored and saved[k] != p[k]}
+
+
+def job_cost(p, rate=RATE):
+    """(grains, time steps, seconds on one core) of a chute job with validated parameters ``p``
+    run to its tEnd cap (detectSteady=1 runs usually stop earlier): N * tEnd / dt / rate, dt
+    from the calibration (lib.contact), ``rate`` in particle-steps per second."""
+    from . import contact, scene
+    n_s, n_l = scene.grain_counts(p["Dr"], p["Sr"], p["H"], p["L"], p["poly"])
+    cal = contact.calibrate(p["e"], p["kn"], p["ktkn"], p["dtFrac"], p["Dr"])
+    steps = p["tEnd"] / cal.dt
+    return n_s + n_l, steps, (n_s + n_l) * steps / rate
+
+
+def ramp_cost(p, rate_deg, theta_end, rate=RATE):
+    """Seconds on one core of a theta ramp (yade_scripts/ramp.py) from the final state of the
+    chute job ``p`` at ``rate_deg`` deg/t0 to ``theta_end`` deg: the same grains and step over
+    |theta_end - theta| / |rate_deg| t0."""
+    n, steps, sec = job_cost(p, rate)
+    return sec * abs(theta_end - p["theta"]) / abs(rate_deg) / p["tEnd"]
