@@ -178,13 +178,17 @@ forward() {{
         kill -TERM "$pid" 2>/dev/null
     fi
 }}
-trap forward TERM INT
+trap 'term=1; forward' TERM INT
 cd "$DIR" || exit 2
 YADE_BATCH="$JOBS:$((i + 2))" DISPLAY= OMP_NUM_THREADS=1 \\
     "$ROOT/tools/yade" -n -j 1 -x "$ROOT/yade_scripts/chute.py" >> "$log" 2>&1 < /dev/null &
 pid=$!
-code=1
-while kill -0 "$pid" 2>/dev/null; do wait "$pid"; code=$?; done
+while :; do
+    # a trapped signal interrupts wait (status > 128): wait again for chute.py's own status
+    term=0
+    wait "$pid"; code=$?
+    [ "$term" = 1 ] && [ "$code" -gt 128 ] || break
+done
 {_exit_record('"$DIR/slurm/tasks/$name.exit"')}
 if [ "$code" -eq 4 ]; then
     # interrupted with a checkpoint (time limit near, or preempted): run again, resume=1
@@ -515,6 +519,7 @@ def plan(*, root, out, stamp, pending, all_names, time_s, lead_s, array_limit=No
     submission's jobs table; ``all_names``: every row's name (ramp sources may be complete
     already); ``ramps``: None, or {'sources': [names], 'options': [campaigns/ramps options]}.
     Dependencies name earlier keys; ``render`` puts their job ids into the script."""
+    _check_extra(extra)
     sdir = os.path.join(out, "slurm")
     jobs_table = os.path.join(sdir, f"jobs-{stamp}.table")
     steps = []

@@ -6,7 +6,8 @@ configuration says, so a namespace of their own (``unshare -n``, held by a ``sle
 and entered with ``nsenter``) is what keeps every listener unreachable from outside. Inside it,
 glibc's ``getaddrinfo(AI_ADDRCONFIG)`` ignores loopback addresses and both daemons die with
 ``Unable to resolve "(null)"``; one documentation address on lo (192.0.2.1/32) fixes that.
-munged gets its own key, socket, pid, log and seed files and slurm.conf names the socket, so
+A requeued job waits ``cred_expire`` seconds before it may start again (SLURM's default 120 s;
+10 s here, so that the requeue test takes seconds). munged gets its own key, socket, pid, log and seed files and slurm.conf names the socket, so
 nothing under /etc is read or written. All state, spool, pid and log files live in one
 temporary directory, removed by :meth:`Cluster.stop`. There is no slurmdbd: accounting is off
 (``sacct`` does not work) and ``jobcomp/filetxt`` records every finished job in one line.
@@ -14,7 +15,11 @@ temporary directory, removed by :meth:`Cluster.stop`. There is no slurmdbd: acco
     /usr/bin/python3 tests/one_node_slurm.py -- COMMAND ...   # start, run COMMAND inside, stop
 
 runs COMMAND inside the namespace with ``SLURM_CONF`` set (sbatch, squeue, campaigns/run
---slurm, campaigns/status all work there) and exits with its status.
+--slurm, campaigns/status all work there) and exits with its status;
+
+    /usr/bin/python3 tests/one_node_slurm.py --overhead N [--work S]
+
+measures the scheduler's overhead per task (:func:`measure_overhead`, docs/cluster.md).
 """
 from __future__ import annotations
 
@@ -54,7 +59,7 @@ SlurmUser=root
 SlurmdUser=root
 AuthType=auth/munge
 CredType=cred/munge
-AuthInfo=socket={tmp}/munge.socket
+AuthInfo=socket={tmp}/munge.socket,cred_expire=10
 StateSaveLocation={tmp}/state
 SlurmdSpoolDir={tmp}/spool
 SlurmctldPidFile={tmp}/slurmctld.pid
@@ -214,7 +219,44 @@ class Cluster:
             return False
 
 
+def measure_overhead(cluster, n=20, work=1.0):
+    """Scheduler overhead per task (s of a core) from an array of ``n`` tasks that each sleep
+    ``work`` s on all CPUs of the node: (makespan * cpus - n * work) / n, the makespan from
+    submission to the end of the last task as the tasks themselves stamp it (wall clock, ns);
+    also the latency from submission to the first task's start. Returns a dict of both."""
+    stamps = os.path.join(cluster.tmp, "overhead")
+    os.makedirs(stamps, exist_ok=True)
+    wrap = (f'a=$(date +%s.%N); sleep {work}; b=$(date +%s.%N); '
+            f'echo "$a $b" > {stamps}/$SLURM_ARRAY_TASK_ID')
+    t0 = time.time()
+    r = cluster.run(["sbatch", "--parsable", f"--array=0-{n - 1}", "-o", "/dev/null",
+                     "--wrap", wrap])
+    if r.returncode != 0:
+        raise RuntimeError(f"sbatch failed: {r.stderr.strip()}")
+    deadline = time.time() + 60 + 10 * n * work
+    while len(os.listdir(stamps)) < n and time.time() < deadline:
+        time.sleep(0.1)
+    starts, ends = zip(*(map(float, open(os.path.join(stamps, f)).read().split())
+                         for f in os.listdir(stamps)))
+    makespan = max(ends) - t0
+    return {"tasks": n, "work_s": work, "cpus": cluster.cpus, "makespan_s": makespan,
+            "first_start_s": min(starts) - t0,
+            "overhead_per_task_s": (makespan * cluster.cpus - n * work) / n}
+
+
 def main(argv):
+    if argv[:1] == ["--overhead"]:
+        n = int(argv[1]) if len(argv) > 1 else 20
+        work = float(argv[argv.index("--work") + 1]) if "--work" in argv else 1.0
+        cluster = Cluster()
+        try:
+            cluster.start()
+            print(measure_overhead(cluster, n, work))
+            return 0
+        except Unavailable as err:
+            sys.exit(f"one_node_slurm: {err}")
+        finally:
+            cluster.stop()
     if "--" not in argv or argv.index("--") == len(argv) - 1:
         sys.exit("usage: tests/one_node_slurm.py -- COMMAND ...")
     cmd = argv[argv.index("--") + 1:]
