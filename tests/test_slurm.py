@@ -21,9 +21,9 @@ from tests.one_node_slurm import Cluster, Unavailable
 RUN = os.path.join(ROOT, "campaigns", "run")
 STATUS = os.path.join(ROOT, "campaigns", "status")
 SMOKE = os.path.join(ROOT, "campaigns", "smoke.table")
-#: a row long enough to be interrupted (~10 s of a core), checkpointing every chunk of 1 %
+#: a row long enough to be interrupted (~6 s of a core), checkpointing every chunk of 1 %
 LONG_ROWS = ("Dr Sr theta H L detectSteady tEnd tAvg sampleEvery kn progressEvery seed\n"
-             "2 0.5 22 6 15 0 250 2 0.1 1e4 0.01 11\n"
+             "2 0.5 22 6 15 0 150 2 0.1 1e4 0.01 11\n"
              "= = = = = = = = = = = 12\n")
 
 
@@ -332,17 +332,24 @@ def test_sigterm_requeue_resume_and_dependent_jobs(cluster, tmp_path):
     ramps = rec["submissions"][-1]["ramps"]
     names = rec["submissions"][-1]["tasks"]
     logs = [out / "logs" / f"{n}.log" for n in names]
-    deadline = time.time() + 60
-    while time.time() < deadline and not all(
-            p.exists() and "t=" in p.read_text() for p in logs):     # both are stepping
+    # signal each task as soon as it is stepping (the machine may be busy: tasks can start
+    # seconds apart), by its batch shell (task 0) and every process of it (task 1)
+    how = {0: "--batch", 1: "--full"}
+    seen, signalled, deadline = [], set(), time.time() + 90
+    while len(signalled) < 2 and time.time() < deadline:
+        seen.append(slurm.parse_squeue(inside(cluster, "squeue", "-h", "-r", "-o",
+                                              slurm.SQUEUE_FORMAT).stdout))
+        for i, log in enumerate(logs):
+            if i not in signalled and log.exists() and "\nt=" in log.read_text():
+                r = inside(cluster, "scancel", how[i], "--signal=TERM", f"{array}_{i}")
+                assert r.returncode == 0, r.stderr
+                signalled.add(i)
         time.sleep(0.3)
-    snap = slurm.parse_squeue(inside(cluster, "squeue", "-h", "-r", "-o",
-                                     slurm.SQUEUE_FORMAT).stdout)
-    assert snap[f"{array}_0"][0] == snap[f"{array}_1"][0] == "RUNNING"     # two at once
-    assert all(snap[j] == ("PENDING", "Dependency") for j in ramps.values())
-    assert inside(cluster, "scancel", "--batch", "--signal=TERM", f"{array}_0").returncode == 0
-    assert inside(cluster, "scancel", "--full", "--signal=TERM", f"{array}_1").returncode == 0
-    seen = []
+    assert signalled == {0, 1}
+    # two at once, one per core; the ramps wait for their runs
+    assert any(s.get(f"{array}_0", ("",))[0] == s.get(f"{array}_1", ("",))[0] == "RUNNING"
+               for s in seen)
+    assert all(seen[0][j] == ("PENDING", "Dependency") for j in ramps.values())
     wait_done(cluster, seen=seen)
     assert any(s.get(f"{array}_0", ("",))[0] == "PENDING" for s in seen)  # requeued, waited
     st = inside(cluster, STATUS, str(out))
@@ -355,7 +362,7 @@ def test_sigterm_requeue_resume_and_dependent_jobs(cluster, tmp_path):
         ex = slurm.parse_exit_record((out / "slurm" / "tasks" / f"{name}.exit").read_text())
         assert ex["exit"] == 0 and ex["restarts"] == 1
         with h5py.File(out / f"{name}.h5") as f:
-            assert f.attrs["status"] == "complete" and f.attrs["t_reached"] >= 250 - 1e-6
+            assert f.attrs["status"] == "complete" and f.attrs["t_reached"] >= 150 - 1e-6
         assert not (out / f"{name}.ckpt.npz").exists()
     recs = {r["JobId"]: r for r in jobcomp(cluster)}
     ends = [r["EndTime"] for r in recs.values()
