@@ -373,3 +373,10 @@ def test_sigterm_requeue_resume_and_dependent_jobs(cluster, tmp_path):
     final = rec["submissions"][-1]["final"]
     assert recs[final]["StartTime"] >= max(ends + [recs[j]["EndTime"] for j in ramps.values()])
     assert "aggregation and figures" in st.stdout
+
+
+def test_the_stop_mark_is_what_the_runs_print():
+    """The batch shell recognises chute.py's own SIGTERM by this text (lib.slurm.STOP_MARK)."""
+    src = open(os.path.join(ROOT, "lib", "runcontrol.py")).read()
+    assert "received: stopping at the end of this chunk" in src
+    assert slurm.STOP_MARK == "received: stopping at the end of this chunk"
