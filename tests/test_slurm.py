@@ -380,3 +380,67 @@ def test_the_stop_mark_is_what_the_runs_print():
     src = open(os.path.join(ROOT, "lib", "runcontrol.py")).read()
     assert "received: stopping at the end of this chunk" in src
     assert slurm.STOP_MARK == "received: stopping at the end of this chunk"
+
+
+STUB_YADE = r'''#!/usr/bin/python3
+# stands in for tools/yade + chute.py: counts SIGTERMs, reports the first as chute.py does
+import os, signal, sys, time
+n = 0
+def on_term(signum, frame):
+    global n
+    n += 1
+    if n == 1:
+        print("chute.py: SIGTERM received: stopping at the end of this chunk", file=sys.stderr,
+              flush=True)
+signal.signal(signal.SIGTERM, on_term)
+with open(os.environ["STUB_PID"], "w") as f:
+    f.write(str(os.getpid()))
+end = time.time() + float(os.environ.get("STUB_RUN", "30"))
+while time.time() < end and n == 0:
+    time.sleep(0.05)
+if n:
+    time.sleep(3)               # the rest of the chunk: a passed-on second SIGTERM counts here
+print(f"terms={n} batch={os.environ['YADE_BATCH']} omp={os.environ['OMP_NUM_THREADS']} "
+      f"cwd={os.getcwd()} args={' '.join(sys.argv[1:])}", flush=True)
+sys.exit(4 if n else 0)
+'''
+
+
+@pytest.mark.parametrize("who", ["none", "shell", "shell and run"])
+def test_batch_shell_passes_sigterm_on_once_and_requeues_after_exit_4(tmp_path, who):
+    """The array script without SLURM, around a stub run: SIGTERM to the batch shell only
+    (--signal=B:, scancel --batch) or to every process (scancel --full, preemption) reaches the
+    run exactly once; exit 4 makes the shell requeue its own job; the exit record is written."""
+    root, out, bin_ = tmp_path / "pkg", tmp_path / "runs", tmp_path / "bin"
+    for d in (root / "tools", out, bin_):
+        d.mkdir(parents=True)
+    (root / "tools" / "yade").write_text(STUB_YADE)
+    (bin_ / "scontrol").write_text(f'#!/bin/sh\necho "$@" > {tmp_path}/scontrol.args\n')
+    for f in (root / "tools" / "yade", bin_ / "scontrol"):
+        f.chmod(0o755)
+    script = tmp_path / "a.sbatch"
+    script.write_text(slurm.array_script(root=str(root), out=str(out), jobs_table="/x/j.table",
+                                         names=["r0", "r1"], array="0-1", time_s=600,
+                                         lead_s=120))
+    env = dict(os.environ, SLURM_ARRAY_TASK_ID="1", SLURM_ARRAY_JOB_ID="70", SLURM_JOB_ID="77",
+               PATH=f"{bin_}:{os.environ['PATH']}", STUB_PID=str(tmp_path / "pid"),
+               STUB_RUN="1" if who == "none" else "30")
+    shell = subprocess.Popen(["sh", str(script)], env=env)
+    deadline = time.time() + 20
+    while not (tmp_path / "pid").exists() and time.time() < deadline:
+        time.sleep(0.05)
+    time.sleep(0.2)
+    run_pid = int((tmp_path / "pid").read_text())
+    if who != "none":
+        shell.send_signal(15)
+        if who == "shell and run":
+            os.kill(run_pid, 15)
+    assert shell.wait(timeout=30) == (0 if who == "none" else 4)
+    log = (out / "logs" / "r1.log").read_text()
+    assert f"terms={0 if who == 'none' else 1} batch=/x/j.table:3 omp=1 cwd={out}" in log
+    assert f"-n -j 1 -x {root}/yade_scripts/chute.py" in log
+    rec = slurm.parse_exit_record((out / "slurm" / "tasks" / "r1.exit").read_text())
+    assert rec["exit"] == (0 if who == "none" else 4) and rec["array"] == "70_1"
+    requeued = tmp_path / "scontrol.args"
+    assert (requeued.read_text().split() == ["requeue", "77"]) if who != "none" else \
+        not requeued.exists()
