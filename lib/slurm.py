@@ -388,7 +388,9 @@ def classify(result_status, queued, exit_record=None, submitted=True, checkpoint
     if result_status is not None:
         return result_status if result_status.startswith("failed") else f"failed: {result_status}"
     if not submitted:
-        return "not submitted"
+        # e.g. a yade-batch directory's row whose run was interrupted
+        return ("failed: interrupted, checkpoint kept: running the table again resumes it"
+                if checkpoint else "not submitted")
     kept = "; checkpoint kept: submitting again resumes it" if checkpoint else ""
     if exit_record is not None:
         code = exit_record["exit"]
@@ -557,7 +559,8 @@ def graph_text(steps, pending):
     """The dependency graph of a plan, one line per job (for --dry-run and the log)."""
     lines = []
     for key, path, _, deps in steps:
-        what = (f"{len(pending)} tasks: " + ", ".join(pending)) if key == "array" else ""
+        what = (f"{len(pending)} task{'' if len(pending) == 1 else 's'}: "
+                + ", ".join(pending)) if key == "array" else ""
         lines.append(f"  {key}{' after ' + ' and '.join(deps) if deps else ''}"
                      f"{': ' + what if what else ''}  ({os.path.basename(path)})")
     return "\n".join(lines)

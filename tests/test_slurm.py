@@ -444,3 +444,26 @@ def test_batch_shell_passes_sigterm_on_once_and_requeues_after_exit_4(tmp_path, 
     requeued = tmp_path / "scontrol.args"
     assert (requeued.read_text().split() == ["requeue", "77"]) if who != "none" else \
         not requeued.exists()
+
+
+def test_a_queued_row_is_left_alone_when_submitting_again(tmp_path):
+    names = [batch.job_name(row, batch.job_params(row)) for _, row in batch.read_table(SMOKE)]
+    out = tmp_path / "c"
+    (out / "slurm").mkdir(parents=True)
+    slurm.record_submission(str(out), "S", names, names, {"array": "5"}, SMOKE)
+    fake = tmp_path / "bin"
+    fake.mkdir()
+    (fake / "squeue").write_text("#!/bin/sh\necho '5_0|RUNNING|None'\necho '9|PENDING|None'\n")
+    (fake / "squeue").chmod(0o755)
+    env = dict(os.environ, PATH=f"{fake}:{os.environ['PATH']}")
+    res = subprocess.run(["/usr/bin/python3", RUN, SMOKE, "--out", str(out), "--slurm",
+                          "--dry-run"], capture_output=True, text=True, cwd=ROOT, env=env,
+                         timeout=120)
+    assert res.returncode == 0, res.stderr
+    assert f"queued {names[0]}: task 5_0 running, left alone" in res.stdout
+    assert "0 already complete, 1 to run" in res.stdout and "1 task: " + names[1] in res.stdout
+    st = subprocess.run(["/usr/bin/python3", STATUS, str(out)], capture_output=True, text=True,
+                        cwd=ROOT, env=env, timeout=120)
+    got = dict(ln.split(None, 1) for ln in st.stdout.strip().splitlines())
+    assert got[names[0]] == "running" and got[names[1]].startswith("failed: the task ended")
+    assert st.returncode == 1
