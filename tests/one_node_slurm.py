@@ -99,6 +99,7 @@ class Cluster:
         self.cpus = cpus or os.cpu_count()
         self.tmp = None
         self.holder = None
+        self.netns = None       # the namespace's /proc/PID/ns/net link: every process in it is ours
 
     @property
     def env(self):
@@ -139,7 +140,10 @@ class Cluster:
             ["unshare", "-n", "sh", "-c", "ip link set lo up && ip addr add 192.0.2.1/32 dev lo "
              "&& echo ready && exec sleep infinity"], stdout=subprocess.PIPE, text=True,
             stderr=subprocess.PIPE)
-        if self.holder.stdout.readline().strip() != "ready":
+        ready = self.holder.stdout.readline().strip() == "ready"
+        if ready:
+            self.netns = os.readlink(f"/proc/{self.holder.pid}/ns/net")
+        if not ready:
             err = self.holder.stderr.read()
             self.holder.wait()
             self.holder = None
@@ -198,12 +202,34 @@ class Cluster:
                     time.sleep(0.1)
                 else:
                     os.kill(pid, signal.SIGKILL)
+        self._end_namespace_processes()
         if self.holder is not None:
             self.holder.kill()
             self.holder.wait()
             self.holder = None
         if self.tmp and not os.environ.get("KEEP_SLURM_TEST_DIR"):
             shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def _end_namespace_processes(self):
+        """SIGTERM, then SIGKILL, every process left in the private namespace but its holder (a
+        slurmstepd whose job was running at shutdown outlives slurmd)."""
+        if not self.netns:
+            return
+        for sig in (signal.SIGTERM, signal.SIGKILL):
+            left = []
+            for pid in (int(d) for d in os.listdir("/proc") if d.isdigit()):
+                if self.holder is not None and pid == self.holder.pid:
+                    continue
+                try:
+                    if os.readlink(f"/proc/{pid}/ns/net") == self.netns and self._alive(pid):
+                        os.kill(pid, sig)
+                        left.append(pid)
+                except OSError:
+                    continue
+            for _ in range(30):
+                if not any(self._alive(p) for p in left):
+                    break
+                time.sleep(0.1)
 
     @staticmethod
     def _alive(pid):
