@@ -193,7 +193,9 @@ done
 if [ "$code" -eq 4 ]; then
     # interrupted with a checkpoint (time limit near, or preempted): run again, resume=1
     echo "=== exit 4 (checkpoint kept): requeued" >> "$log"
-    scontrol requeue "$SLURM_JOB_ID"
+    # the task's own id ARRAY_TASK: the plain job id of the array's last task is the array's
+    # id, and requeueing that would requeue (kill) every task of the array
+    scontrol requeue "${{SLURM_ARRAY_JOB_ID}}_${{SLURM_ARRAY_TASK_ID}}"
 fi
 exit "$code"
 """

@@ -21,9 +21,9 @@ from tests.one_node_slurm import Cluster, Unavailable
 RUN = os.path.join(ROOT, "campaigns", "run")
 STATUS = os.path.join(ROOT, "campaigns", "status")
 SMOKE = os.path.join(ROOT, "campaigns", "smoke.table")
-#: a row long enough to be interrupted (~6 s of a core), checkpointing every chunk of 1 %
+#: rows long enough to be interrupted one after the other (~15 s of a core each), checkpointing every chunk of 1 %
 LONG_ROWS = ("Dr Sr theta H L detectSteady tEnd tAvg sampleEvery kn progressEvery seed\n"
-             "2 0.5 22 6 15 0 150 2 0.1 1e4 0.01 11\n"
+             "2 0.5 22 6 15 0 300 2 0.1 1e4 0.01 11\n"
              "= = = = = = = = = = = 12\n")
 
 
@@ -125,7 +125,7 @@ def test_array_script_runs_each_row_as_yade_batch_does(tmp_path):
                  "#SBATCH --time=0-01:00:00", "#SBATCH --partition=short",
                  "#SBATCH --account=geo", "#SBATCH --cpus-per-task=1", "module load yade",
                  '"$JOBS:$((i + 2))"', "OMP_NUM_THREADS=1", '"$ROOT/tools/yade" -n -j 1 -x',
-                 'scontrol requeue "$SLURM_JOB_ID"', "0) name=a ;;", "1) name=b ;;"):
+                 'scontrol requeue "${SLURM_ARRAY_JOB_ID}_${SLURM_ARRAY_TASK_ID}"', "0) name=a ;;", "1) name=b ;;"):
         assert want in text, want
     # every #SBATCH line before the first command (sbatch stops reading at it)
     lines = text.splitlines()
@@ -332,20 +332,28 @@ def test_sigterm_requeue_resume_and_dependent_jobs(cluster, tmp_path):
     ramps = rec["submissions"][-1]["ramps"]
     names = rec["submissions"][-1]["tasks"]
     logs = [out / "logs" / f"{n}.log" for n in names]
-    # signal each task as soon as it is stepping (the machine may be busy: tasks can start
-    # seconds apart), by its batch shell (task 0) and every process of it (task 1)
-    how = {0: "--batch", 1: "--full"}
-    seen, signalled, deadline = [], set(), time.time() + 90
-    while len(signalled) < 2 and time.time() < deadline:
-        seen.append(slurm.parse_squeue(inside(cluster, "squeue", "-h", "-r", "-o",
-                                              slurm.SQUEUE_FORMAT).stdout))
-        for i, log in enumerate(logs):
-            if i not in signalled and log.exists() and "\nt=" in log.read_text():
-                r = inside(cluster, "scancel", how[i], "--signal=TERM", f"{array}_{i}")
-                assert r.returncode == 0, r.stderr
-                signalled.add(i)
-        time.sleep(0.3)
-    assert signalled == {0, 1}
+    # task 1 first (scancel --full), then task 0 (--batch) once task 1 has requeued itself:
+    # task 1's plain job id is the array's, and a requeue by that id would kill task 0 as well
+    seen = []
+
+    def until(what, timeout=90):
+        deadline = time.time() + timeout
+        while time.time() < deadline:
+            seen.append(slurm.parse_squeue(inside(cluster, "squeue", "-h", "-r", "-o",
+                                                  slurm.SQUEUE_FORMAT).stdout))
+            if what():
+                return
+            time.sleep(0.3)
+        raise AssertionError(f"timed out; queue {seen[-1]}")
+
+    def says(i, text):
+        return logs[i].exists() and text in logs[i].read_text()
+
+    until(lambda: says(1, "\nt=") and says(0, "\nt="))
+    assert inside(cluster, "scancel", "--full", "--signal=TERM", f"{array}_1").returncode == 0
+    until(lambda: says(1, "requeued"))
+    assert not says(0, "complete:"), "task 0 ended before it could be interrupted"
+    assert inside(cluster, "scancel", "--batch", "--signal=TERM", f"{array}_0").returncode == 0
     # two at once, one per core; the ramps wait for their runs
     assert any(s.get(f"{array}_0", ("",))[0] == s.get(f"{array}_1", ("",))[0] == "RUNNING"
                for s in seen)
@@ -356,13 +364,14 @@ def test_sigterm_requeue_resume_and_dependent_jobs(cluster, tmp_path):
     assert st.returncode == 0, st.stdout + st.stderr
     for name, log in zip(names, logs):
         text = log.read_text()
-        assert text.count("SIGTERM received") == 1, text[-2000:]
-        assert "stopped at t=" in text and "requeued" in text and "resumed from" in text
+        story = "\n".join(ln for ln in text.splitlines() if not ln.startswith("t="))[-3000:]
+        assert text.count("SIGTERM received") == 1, story
+        assert "stopped at t=" in text and "requeued" in text and "resumed from" in text, story
         assert f"complete: {out / name}.h5" in text
         ex = slurm.parse_exit_record((out / "slurm" / "tasks" / f"{name}.exit").read_text())
         assert ex["exit"] == 0 and ex["restarts"] == 1
         with h5py.File(out / f"{name}.h5") as f:
-            assert f.attrs["status"] == "complete" and f.attrs["t_reached"] >= 150 - 1e-6
+            assert f.attrs["status"] == "complete" and f.attrs["t_reached"] > 300 - 0.01
         assert not (out / f"{name}.ckpt.npz").exists()
     recs = {r["JobId"]: r for r in jobcomp(cluster)}
     ends = [r["EndTime"] for r in recs.values()
@@ -442,7 +451,7 @@ def test_batch_shell_passes_sigterm_on_once_and_requeues_after_exit_4(tmp_path, 
     rec = slurm.parse_exit_record((out / "slurm" / "tasks" / "r1.exit").read_text())
     assert rec["exit"] == (0 if who == "none" else 4) and rec["array"] == "70_1"
     requeued = tmp_path / "scontrol.args"
-    assert (requeued.read_text().split() == ["requeue", "77"]) if who != "none" else \
+    assert (requeued.read_text().split() == ["requeue", "70_1"]) if who != "none" else \
         not requeued.exists()
 
 
