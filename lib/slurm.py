@@ -34,7 +34,9 @@ import shlex
 import subprocess
 import time
 
-__all__ = ["parse_time", "format_time", "array_spec", "checkpoint_lead", "choose_time",
+from . import batch
+
+__all__ = ["parse_time", "format_time", "array_spec", "checkpoint_lead", "choose_time", "limits",
            "array_script", "ramp_script", "final_script", "submit", "parse_squeue",
            "parse_jobcomp", "parse_exit_record", "classify", "wall_time", "queue",
            "SlurmError"]
@@ -646,3 +648,34 @@ def campaign_status(out, names=None, jobs=None, result_status=None, accounting=s
         # a ramp or the figures failing is reported, but the rows decide the exit status
         lines.append((f"{label} (job {jid})", line))
     return lines, failed
+
+
+def limits(rows, todo, time_text=None, ramp=None, rate=None):
+    """Time limits and checkpoint lead of a submission, from the rows' estimated costs.
+
+    ``rows``: [(name, validated chute parameters)] of the whole table; ``todo``: names of the
+    rows to run; ``time_text``: --time as given (None: chosen from the cost); ``ramp``: None or
+    {'theta', 'to', 'rate', 'window'} of --with-ramps (every row at ``theta`` gets one).
+    Returns {'time_s', 'lead_s', 'ramps' (plan()'s ramps or None), 'ramp_time_s'}; SlurmError
+    if --time leaves less than two checkpoint leads."""
+    rate = rate or batch.RATE
+    cost = {n: batch.job_cost(p, rate)[2] for n, p in rows}
+    chunk = max([cost[n] * p["progressEvery"] for n, p in rows if n in todo], default=0.0)
+    lead = checkpoint_lead(chunk)
+    given = parse_time(time_text) if time_text else None
+    time_s = given or choose_time(max([cost[n] for n in todo], default=0.0), lead)
+    if time_s < 2 * lead:
+        raise SlurmError(f"--time {time_text} is shorter than twice the checkpoint lead "
+                         f"({lead} s before the limit, from the longest chunk)")
+    out = {"time_s": time_s, "lead_s": lead, "ramps": None, "ramp_time_s": None}
+    if ramp:
+        sources = [n for n, p in rows if abs(p["theta"] - ramp["theta"]) < 1e-6]
+        longest = max([batch.ramp_cost(p, ramp["rate"], ramp["to"], rate) for n, p in rows
+                       if n in sources], default=0.0)
+        # ramp.py cannot resume: its limit must hold the whole ramp
+        out["ramp_time_s"] = given or choose_time(longest, MIN_LEAD, margin=1.5)
+        out["ramps"] = {"sources": sources, "theta": ramp["theta"],
+                        "options": ["--theta", f"{ramp['theta']:g}", "--to", f"{ramp['to']:g}",
+                                    "--rate", f"{ramp['rate']:g}",
+                                    "--window", f"{ramp['window']:g}"]}
+    return out

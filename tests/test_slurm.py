@@ -64,6 +64,21 @@ def test_lead_and_time_limit():
     assert slurm.choose_time(3600, 200, site_max_s=3600) == 3600
 
 
+def test_limits_from_the_rows_costs():
+    rows = [(f"r{i}", batch.job_params(row)) for i, (_, row) in
+            enumerate(batch.read_table(os.path.join(ROOT, "campaigns", "paper.table")))]
+    cost = {n: batch.job_cost(p)[2] for n, p in rows}
+    lim = slurm.limits(rows, {n for n, _ in rows})
+    assert lim["time_s"] == slurm.choose_time(max(cost.values()), lim["lead_s"])
+    assert lim["ramps"] is None and lim["lead_s"] > slurm.MIN_LEAD
+    lim = slurm.limits(rows, {"r0"}, "2:00:00", dict(theta=17, to=23, rate=0.001, window=20))
+    assert lim["time_s"] == lim["ramp_time_s"] == 7200
+    assert lim["ramps"]["sources"] == [n for n, p in rows if p["theta"] == 17]
+    assert lim["ramps"]["options"][:4] == ["--theta", "17", "--to", "23"]
+    with pytest.raises(slurm.SlurmError, match="--time 5 is shorter"):
+        slurm.limits(rows, {"r0"}, "5")
+
+
 def test_parse_squeue_and_expanded_pending_ranges():
     jobs = slurm.parse_squeue("12_0|RUNNING|None\n12_[1-3,5%2]|PENDING|JobArrayTaskLimit\n"
                               "13|PENDING|Dependency\n")
