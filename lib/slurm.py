@@ -365,7 +365,9 @@ def parse_exit_record(text):
 #: what chute.py's exit codes mean for a row that has no result file saying more
 EXIT_MEANING = {2: "refused before it started (exit 2)", 3: "numerically broken (exit 3)",
                 4: "interrupted with a checkpoint and not requeued (exit 4): submitting again "
-                   "resumes it"}
+                   "resumes it",
+                5: "the result could not be written (exit 5: disk full?); once there is room, "
+                   "submitting again writes it from the kept checkpoint"}
 
 
 def classify(result_status, queued, exit_record=None, submitted=True, checkpoint=False,
@@ -401,7 +403,7 @@ def classify(result_status, queued, exit_record=None, submitted=True, checkpoint
         if code == 0:
             return f"failed: task ended with exit 0 but no result file{where}"
         meaning = EXIT_MEANING.get(code, f"exit {code}")
-        return f"failed: {meaning}{'' if code == 4 else kept}{where}"
+        return f"failed: {meaning}{'' if code in (4, 5) else kept}{where}"
     if accounting:
         state, code = accounting
         return f"failed: {state} (exit {code}) without an exit record{kept}{where}"

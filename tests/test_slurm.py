@@ -110,6 +110,8 @@ def test_parse_jobcomp_and_exit_records():
     (dict(result_status=None, queued=None, exit_record={"exit": 2}), "failed: refused"),
     (dict(result_status=None, queued=None, exit_record={"exit": 4}, checkpoint=True),
      "failed: interrupted with a checkpoint and not requeued"),
+    (dict(result_status=None, queued=None, exit_record={"exit": 5}, checkpoint=True),
+     "failed: the result could not be written (exit 5"),
     (dict(result_status=None, queued=None, accounting=("TIMEOUT", "0:15"), checkpoint=True),
      "failed: TIMEOUT (exit 0:15) without an exit record; checkpoint kept"),
     (dict(result_status=None, queued=None), "failed: the task ended without a result"),
