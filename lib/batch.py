@@ -49,10 +49,41 @@ def read_table(path):
                     val = previous[col]
                 row[col] = val
             previous = row
-            rows.append((number, row))
+            rows += [(number, r) for r in _replicated(path, number, row)]
     if header is None:
         raise ValueError(f"{path}: no column names")
     return rows
+
+
+def _replicated(path, number, row):
+    """The rows a ``replicas`` column asks for: R copies of ``row`` with seeds seed, seed+1,
+    ... seed+R-1 (seed 1 when not given), each its own job and result (a ``description``
+    gains ``-seed<N>``); lib.aggregate.combine_replicas combines them afterwards. Replicas
+    are independent scenes that a cluster runs at once: R of them averaged for T each have
+    the noise error of one run of R T, and divide by sqrt(R) the seed-to-seed scatter (the
+    error floor of lib.errors), which no single run, however long, reduces (docs/benchmark.md)."""
+    if "replicas" not in row:
+        return [row]
+    text = row["replicas"]
+    try:
+        count = int(text)
+    except ValueError:
+        count = 0
+    if count < 1 or str(count) != text:
+        raise ValueError(f"{path}:{number}: replicas={text!r} must be a whole number >= 1")
+    base = {k: v for k, v in row.items() if k != "replicas"}
+    try:
+        seed0 = int(base.get("seed", "1")) if base.get("seed", "*") != "*" else 1
+    except ValueError:
+        raise ValueError(f"{path}:{number}: replicas need a whole seed, not "
+                         f"seed={base['seed']!r}") from None
+    out = []
+    for k in range(count):
+        r = dict(base, seed=str(seed0 + k))
+        if count > 1 and r.get("description", "*") != "*":
+            r["description"] = f"{r['description']}-seed{seed0 + k}"
+        out.append(r)
+    return out
 
 
 def job_params(row):

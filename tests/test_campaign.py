@@ -104,3 +104,16 @@ def test_a_description_names_the_result(tmp_path):
     t.write_text("description theta\nmy-run 20\n")
     res = campaign(t, tmp_path / "c", "--dry-run")
     assert res.returncode == 0 and "would run my-run" in res.stdout
+
+
+def test_a_replicas_column_expands_a_row_into_seeds(tmp_path):
+    t = tmp_path / "r.table"
+    t.write_text("description Dr Sr seed replicas\nmix 3 0.5 5 3\nmono 1 0 * 1\n")
+    rows = batch.read_table(t)
+    assert [(n, r["description"], r["seed"]) for n, r in rows] == [
+        (2, "mix-seed5", "5"), (2, "mix-seed6", "6"), (2, "mix-seed7", "7"), (3, "mono", "1")]
+    assert "replicas" not in rows[0][1]
+    assert batch.job_params(rows[1][1])["seed"] == 6
+    t.write_text("Dr replicas\n3 0\n")
+    with pytest.raises(ValueError, match="replicas='0' must be a whole number"):
+        batch.read_table(t)
