@@ -24,6 +24,7 @@ Only complete, steady flows enter (the others are listed as skipped).
 """
 import argparse
 import csv
+import dataclasses
 import glob
 import os
 import sys
@@ -38,7 +39,7 @@ import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
 
 from analysis import friction_law  # noqa: E402
-from lib import aggregate, friction, inputs, rheology  # noqa: E402
+from lib import aggregate, errors, friction, inputs, rheology, summary  # noqa: E402
 
 #: input files that could not be read (reported on stderr; main exits 1)
 BAD = []
@@ -257,12 +258,21 @@ def fig_collapse(runs, path, theta):
     plt.close(fig)
 
 
+class _Point:
+    """A flow summary (lib.summary) read as I_D, I, mu with their ``_err``."""
+
+    def __init__(self, s):
+        self.I_D, self.I_D_err, self.I, self.I_err = s["I_D"], s["I_D_err"], s["I"], s["I_err"]
+        self.mu, self.mu_err = s["mu_star"], s["mu_star_err"]
+
+
 def table(runs, fits, path, theta, skipped=None):
     """Markdown: per mixture, phi and b, <I_D> at theta vs the monodisperse value, verdicts;
     mixtures without a steady flow at theta (``skipped``: {key: reason}) say so."""
     skipped = skipped or {}
     mono = runs.get((1.0, 0.0))
-    fm = rheology.flow_point(mono.profiles, 1.0) if mono is not None else None
+    # flow summaries with the honest errors of the error model (lib.summary, lib.errors)
+    fm = _Point(summary.of(mono)) if mono is not None else None
     lines = [f"# Paper comparison (theta = {theta:g} deg for the profiles)", "",
              "| Dr | Sr | phi | b | fit points | <I_D> at theta | <I> at theta | mono <I> "
              "| I_D / mono, I / mono (same P) | beta (D range) | mu* - mono law | "
@@ -284,11 +294,14 @@ def table(runs, fits, path, theta, skipped=None):
         if run is None and key in skipped:
             verdict.append(f"no steady flow at theta={theta:g} deg ({skipped[key]})")
         if run is not None:
-            fp = rheology.flow_point(run.profiles, key[0])
+            fp = _Point(summary.of(run))
             idd = f"{fp.I_D:.3f} ± {fp.I_D_err:.3f}"
             ii = f"{fp.I:.3f} ± {fp.I_err:.3f}"
             if mono is not None and key != (1.0, 0.0):
                 c = rheology.collapse(run.profiles, key[0], mono.profiles)
+                c = dataclasses.replace(c, I_D_ratio_err=errors.honest_ratio_error(
+                    c.I_D_ratio, c.I_D_ratio_err, "I_D", "I"), I_ratio_err=errors.honest_ratio_error(
+                    c.I_ratio, c.I_ratio_err, "I", "I"))
                 ratios = (f"{c.I_D_ratio:.2f} ± {c.I_D_ratio_err:.2f}, "
                           f"{c.I_ratio:.2f} ± {c.I_ratio_err:.2f}")
                 beta = f"{c.beta:.2f} ± {c.beta_err:.2f} ({c.D_lo:.1f}-{c.D_hi:.1f})"
