@@ -84,3 +84,13 @@ def test_every_script_compiles():
             if name.endswith(".py"):
                 subprocess.run(["/usr/bin/python3", "-m", "py_compile",
                                 os.path.join(ROOT, folder, name)], check=True)
+    # the extension-less Python executables of campaigns/ too (shell ones are left to sh -n)
+    campaigns = os.path.join(ROOT, "campaigns")
+    for name in sorted(os.listdir(campaigns)):
+        path = os.path.join(campaigns, name)
+        if not os.path.isfile(path) or "." in name:
+            continue
+        first = open(path).readline()
+        cmd = (["/usr/bin/python3", "-m", "py_compile", path] if "python" in first
+               else ["sh", "-n", path])
+        assert subprocess.run(cmd).returncode == 0, name
