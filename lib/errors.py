@@ -20,8 +20,19 @@ import math
 __all__ = ["MODEL", "FLOOR", "honest", "honest_error", "honest_ratio_error", "precision_reached"]
 
 #: relative floor per flow-summary quantity (names of lib.h5schema.SUMMARY); quantities not
-#: listed keep their widened block errors
-FLOOR: dict[str, float] = {}
+#: listed keep their widened block errors. Calibrated on the committed replicas
+#: (campaigns/replicas.table in campaigns/results/paper: Dr 3 Sr 1/2 and Dr 4 Sr 3/4 at 17 deg,
+#: four seeds each, session 6) by lib.replicas.calibrate; docs/benchmark.md shows the numbers,
+#: tests/test_study_docs.py fails when these differ from what the committed replicas give.
+#: <I_D>, <I>, <mu*> need none: their replicas scatter as their errors say.
+FLOOR: dict[str, float] = {
+    "nu_bulk": 0.0013,
+    "vx_mean": 0.039,
+    "D_central": 0.0051,
+    "y_large": 0.019,
+    "vx_surface": 0.036,
+    "vx_slip": 0.064,
+}
 
 #: name of the model in force, stored with every summary (``/summary`` attribute error_model);
 #: a stored summary made under another model is recomputed by lib.summary.of

@@ -156,5 +156,5 @@ def calibrate(scenes_by_quantity, digits=2):
         f = relative_floor(scenes)
         if f > 0:
             scale = 10 ** (math.floor(math.log10(f)) - digits + 1)
-            out[q] = math.ceil(f / scale) * scale
+            out[q] = float(f"{math.ceil(f / scale) * scale:.{digits}g}")
     return out

@@ -13,8 +13,8 @@ def floor(monkeypatch):
 
 
 def test_without_a_floor_errors_are_unchanged():
-    assert errors.honest_error("vx_slip", 2.0, 0.1) == 0.1
-    s = {"vx_slip": 2.0, "vx_slip_err": 0.1}
+    assert errors.honest_error("mu_star", 2.0, 0.1) == 0.1
+    s = {"mu_star": 2.0, "mu_star_err": 0.1}
     assert errors.honest(s) == s
 
 
@@ -36,4 +36,4 @@ def test_precision_stop_on_the_honest_error(floor):
 def test_ratio_floor_combines_both_runs(floor, monkeypatch):
     monkeypatch.setitem(errors.FLOOR, "I", 0.04)
     assert errors.honest_ratio_error(1.0, 0.01, "I_D", "I") == pytest.approx(math.hypot(0.01, 0.05))
-    assert errors.honest_ratio_error(1.0, 0.01, "vx_slip", "mu_star") == 0.01
+    assert errors.honest_ratio_error(1.0, 0.01, "mu_star", "mu_star") == 0.01
