@@ -6,7 +6,7 @@ Writes DIR/NAME.png (time series of the mean v_x and of the large grains' mass c
 run's averaging window marked; profiles v_x(y), D(y) of eq. 4 and I_D(y) of eq. 6 with error
 bars) and DIR/NAME.md: one row per run with status, steady state, when the detector found it (t_steady),
 the averaging window, and
-<v_x>, <I_D>, <mu*>, <I> and the central <D> (lib.aggregate.summarise, correlation-widened errors), their deviation
+<v_x>, <I_D>, <mu*>, <I> and the central <D> (lib.aggregate.summarise, the honest errors of lib.errors), their deviation
 from the first run in its combined errors (z), and the large grains' mean height over the
 averaging window. The question it answers: do two starts (a random and a layered deposit, say)
 end in the same steady state, and how long did each take to get there?

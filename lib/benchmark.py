@@ -3,7 +3,8 @@
 A cheaper run (softer contacts, longer time step, shorter averaging, ...) is judged by how far
 its steady flow lies from a stiff, small-step, long-averaged reference of the same scene:
 
-- scalars ``vx_mean`` (sqrt(g d_s)), ``nu_bulk``, ``I_D``, ``mu_star`` (lib.aggregate.summarise):
+- scalars ``vx_mean`` (sqrt(g d_s)), ``nu_bulk``, ``I_D``, ``mu_star`` (lib.summary, without the
+  seed-to-seed floor: both runs share their scene):
   relative deviation q / q_ref - 1 and its noise sqrt(err^2 + err_ref^2) / |q_ref|;
 - profiles v_x(y) and D(y) (eq. 4) over the reference's central part (lib.rheology.central_part,
   the one rule of the paper's central part, which keeps the central half of a thin layer):
@@ -23,7 +24,7 @@ import math
 import numpy as np
 
 from . import rheology, stats
-from .aggregate import summarise
+from . import summary
 from .profiles import Profiles, widen_errors
 
 __all__ = ["SCALARS", "scalar_deviation", "profile_l2", "compare", "sub_window"]
@@ -77,7 +78,9 @@ def compare(run, ref, margin=5.0):
     vx_mean and I_D), and the run's cost: ``wall_time`` (s), ``particle_steps_per_s``,
     ``t_reached`` (t0), ``steps``.
     """
-    a, r = summarise(run), summarise(ref)
+    # the same scene (seed, bed, grains) on both sides: its own mean is shared, so the
+    # seed-to-seed floor of lib.errors does not enter a numerics comparison
+    a, r = summary.flow_summary(run, honest=False), summary.flow_summary(ref, honest=False)
     out = {}
     bias = []
     for q in SCALARS:
