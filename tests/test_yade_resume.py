@@ -35,7 +35,8 @@ def test_kill_and_resume_matches_uninterrupted_run(tmp_path):
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     assert not b.exists() and (tmp_path / "b.ckpt.npz").exists()
-    assert len(list(tmp_path.glob("b.ckpt-*.yade.gz"))) in (1, 2)    # 2 if killed mid-save
+    # the newest and the previous generation (lib.runfiles), one more if killed mid-save
+    assert len(list(tmp_path.glob("b.ckpt-*.yade.gz"))) in (1, 2, 3)
 
     refused = run_yade("yade_scripts/chute.py", *ARGS, f"out={b}")
     assert refused.returncode == 2 and "resume=1" in refused.stderr, refused.stderr[-2000:]
