@@ -48,7 +48,7 @@ def honest_error(quantity: str, value: float, err: float) -> float:
     return math.hypot(err, f * abs(value))
 
 
-def honest(summary: dict, attrs: dict | None = None) -> dict:
+def honest(summary: dict) -> dict:
     """``summary`` with every ``<q>_err`` of a quantity with a floor through :func:`honest_error`."""
     out = dict(summary)
     for q in FLOOR:

@@ -92,19 +92,21 @@ def bring(src, dest_dir, final_reader=None):
         return None
     os.makedirs(os.path.dirname(dest), exist_ok=True)
     if sub:
-        shutil.copyfile(src, dest + ".part")
-        os.replace(dest + ".part", dest)
-        return dest
-    run = h5schema.read_run(src)
+        return _copied(src, dest)
+    run = h5schema.read_run(src, widen=False)    # the stored errors are what is written back
     if run.summary is not None and (run.final is not None or run.attrs["status"] != "complete"):
-        shutil.copyfile(src, dest + ".part")
-        os.replace(dest + ".part", dest)
-        return dest
+        return _copied(src, dest)
     final = None
     if run.attrs["status"] == "complete" and run.final is None and final_reader is not None:
         final = final_reader(src)
-    raw = h5schema.read_run(src, widen=False)    # the stored errors are what is written back
-    h5schema.write_run(dest, upgraded(raw, final))
+    h5schema.write_run(dest, upgraded(run, final))
+    return dest
+
+
+def _copied(src, dest):
+    """Copy ``src`` to ``dest`` through a temporary name (never a half file at ``dest``)."""
+    shutil.copyfile(src, dest + ".part")
+    os.replace(dest + ".part", dest)
     return dest
 
 

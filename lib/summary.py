@@ -89,7 +89,7 @@ def flow_summary(run, honest=True) -> dict:
         dense = np.flatnonzero(pr.nu >= 0.5 * fp.nu_bulk) if np.isfinite(fp.nu_bulk) else []
         out["vx_surface"], out["vx_surface_err"] = _bin_values(pr, dense[-1] if len(dense) else None)
         out["vx_slip"], out["vx_slip_err"] = _bin_values(pr, 0)
-    return errors.honest(out, a) if honest else out
+    return errors.honest(out) if honest else out
 
 
 def of(run) -> dict:
