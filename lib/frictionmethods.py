@@ -1,0 +1,163 @@
+"""Three ways to measure a friction law mu* = phi + b I_D (paper, eq. 7), and which result
+belongs to which (issue 11, section 2).
+
+All three start from a committed steady flow of the mixture at the campaign's slope
+``THETA0`` (its final configuration, ``init=``/``source=``) and span the same slopes up to
+``THETA_TOP``:
+
+- ``a`` the paper's slow upward ramp (``RATE_SLOW`` deg/t0): one point per 20 t0 window;
+  quasi-steady only if the layer relaxes faster than the slope changes;
+- ``b`` an up-and-down pair at ``RATE_FAST``: the up leg from the THETA0 state lags behind the
+  slope, the down leg from the steady THETA_TOP state of method ``c`` leads it; fitted
+  together, the lag cancels to first order;
+- ``c`` steady runs at ``SLOPES`` from the THETA0 state (the detector waits for the relaxation
+  to the new slope, then averages to its precision), plus the THETA0 run itself.
+
+Pure functions: :func:`plan` lists the jobs (what ``campaigns/friction`` runs),
+:func:`method_of` sorts a result into its method, :func:`points` and :func:`fit` make the law.
+Units: slopes deg, rates deg/t0.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+
+import numpy as np
+
+from . import friction
+
+__all__ = ["THETA0", "THETA_TOP", "SLOPES", "RATE_SLOW", "RATE_FAST", "STEADY_STOP", "METHODS", "Job", "plan",
+           "ramp_name", "method_of", "points", "fit"]
+
+THETA0 = 17.0               #: deg, the campaign's slope: every method starts from its steady state
+THETA_TOP = 21.0            #: deg, the top of the measured range (I_D from ~0.04 to ~0.15)
+SLOPES = (19.0, 21.0)       #: deg, method c's steady runs besides THETA0
+RATE_SLOW = 0.001           #: deg/t0, method a (the paper's ramp, 4000 t0 over 4 deg)
+RATE_FAST = 0.005           #: deg/t0, method b (800 t0 per leg)
+#: method c's stop: 3 % on <I_D> or 1500 t0 (from a steady neighbour the relaxation takes
+#: ~150 t0; mixtures with few large grains do not reach 2 % in 3000 t0: docs/study.md)
+STEADY_STOP = {"precision": 0.03, "tEnd": 1500.0}
+
+METHODS = {"a": f"slow ramp {THETA0:g} -> {THETA_TOP:g} deg at {RATE_SLOW:g} deg/t0",
+           "b": f"up-down ramp pair {THETA0:g} <-> {THETA_TOP:g} deg at {RATE_FAST:g} deg/t0",
+           "c": f"steady runs at {', '.join(f'{s:g}' for s in (THETA0,) + SLOPES)} deg "
+                f"(3 % or 1500 t0)"}
+
+
+@dataclasses.dataclass(frozen=True)
+class Job:
+    """One job of a method: a chute run (``kind`` 'run', ``params`` for chute.py without
+    ``out``) or a ramp (``kind`` 'ramp', ``params`` for ramp.py: source, rate, thetaEnd).
+    ``out`` is the result's file name inside the results folder (ramps: ``ramps/NAME``);
+    ``needs`` the file names (in the folder) that must be complete before it starts."""
+
+    method: str
+    kind: str
+    params: dict
+    out: str
+    needs: tuple = ()
+
+
+def ramp_name(source, rate, theta_end):
+    """File name of a ramp result from ``source`` (a result file name): the one rule, shared
+    with campaigns/ramps."""
+    stem = os.path.basename(source)[:-3]
+    return f"{stem}-ramp{rate:+g}-to{theta_end:g}.h5"
+
+
+def plan(source, source_params, run_name, methods="abc"):
+    """The jobs of ``methods`` for the mixture whose steady THETA0 result is ``source`` (or,
+    for a mixture that stops at THETA0, its steady result at the lowest slope where it flows,
+    below SLOPES: the ramps then start there).
+
+    ``source`` is the result's path as the jobs will name it (``init=``/``source=``, relative
+    to the repository); ``source_params`` its parameters (the grain-defining ones are what a
+    run from it must repeat: Dr, Sr, H, L, poly, seed); ``run_name(params) -> file name`` the
+    campaign's naming rule (lib.params.default_out's basename). Jobs come in priority order:
+    method c first (b's down leg starts from its top slope), then b, then a.
+    """
+    unknown = set(methods) - set(METHODS)
+    if unknown:
+        raise ValueError(f"methods={methods!r}: unknown {sorted(unknown)}; known {sorted(METHODS)}")
+    start = float(source_params["theta"])
+    if not THETA0 - 1e-9 <= start < min(SLOPES) - 1e-9:
+        raise ValueError(f"source {source} is at theta={start:g} deg: the methods start at "
+                         f"{THETA0:g} deg, or at the lowest slope below {min(SLOPES):g} where the "
+                         f"mixture flows")
+    grains = {k: source_params[k] for k in ("Dr", "Sr", "H", "L", "poly", "seed")
+              if k in source_params}
+    src_name = os.path.basename(source)
+    jobs, tops = [], {}
+    if "c" in methods or "b" in methods:
+        for theta in sorted(SLOPES, reverse=True):      # the top slope first: b needs it
+            if "c" not in methods and theta != THETA_TOP:
+                continue
+            p = dict(grains, theta=theta, init=source, **STEADY_STOP)
+            name = run_name(p)
+            tops[theta] = name
+            jobs.append(Job("c", "run", p, name, (src_name,)))
+    if "b" in methods:
+        top = tops[THETA_TOP]
+        top_path = os.path.join(os.path.dirname(source), top)
+        jobs.append(Job("b", "ramp", dict(source=source, rate=RATE_FAST, thetaEnd=THETA_TOP),
+                        "ramps/" + ramp_name(source, RATE_FAST, THETA_TOP), (src_name,)))
+        jobs.append(Job("b", "ramp", dict(source=top_path, rate=-RATE_FAST, thetaEnd=start),
+                        "ramps/" + ramp_name(top, -RATE_FAST, start), (top,)))
+    if "a" in methods:
+        jobs.append(Job("a", "ramp", dict(source=source, rate=RATE_SLOW, thetaEnd=THETA_TOP),
+                        "ramps/" + ramp_name(source, RATE_SLOW, THETA_TOP), (src_name,)))
+    return jobs
+
+
+def method_of(kind, attrs):
+    """The method a result belongs to ('a', 'b', 'c') or None.
+
+    ``kind`` is 'run' or 'ramp' (lib.results.kind_of); ``attrs`` the result's root attributes
+    (a ramp's: its source's, with ``theta`` its start, and its own as ``ramp_rate``,
+    ``ramp_thetaEnd``). A ramp belongs to a or b by its rate if it runs between THETA_TOP and
+    a slope from THETA0 up; a run at a slope from THETA0 to THETA_TOP counts for c (at the
+    start slope whatever its own start: it is the common start of all methods).
+    """
+    inside = lambda th: THETA0 - 1e-6 <= th <= THETA_TOP + 1e-6   # noqa: E731
+    if kind == "ramp":
+        ends = (float(attrs["theta"]), float(attrs["ramp_thetaEnd"]))    # start, end
+        if not (all(inside(th) for th in ends) and
+                any(math.isclose(th, THETA_TOP, abs_tol=1e-6) for th in ends)):
+            return None
+        rate = abs(float(attrs["ramp_rate"]))
+        if math.isclose(rate, RATE_SLOW, rel_tol=1e-6):
+            return "a"
+        if math.isclose(rate, RATE_FAST, rel_tol=1e-6):
+            return "b"
+        return None
+    return "c" if inside(float(attrs["theta"])) else None
+
+
+def points(results):
+    """{method: (I_D, I_D_err, mu, mu_err, theta) arrays} from ``results``: an iterable of
+    (method, kind, values) where values are a run's flow summary (lib.summary.of) or a ramp's
+    point arrays (lib.h5schema.read_ramp)."""
+    acc = {}
+    for method, kind, v in results:
+        if method is None:
+            continue
+        if kind == "ramp":
+            rows = zip(v["I_D"], v["I_D_err"], v["mu_star"], v["mu_star_err"], v["theta"])
+        else:
+            rows = [(v["I_D"], v["I_D_err"], v["mu_star"], v["mu_star_err"], v["theta"])]
+        acc.setdefault(method, []).extend(rows)
+    return {m: tuple(np.array(c, float) for c in zip(*rows)) for m, rows in acc.items()}
+
+
+def fit(pts):
+    """lib.friction.LineFit of one method's points (``points()[m]``), or None when they span
+    fewer than two slopes or number fewer than three."""
+    i_d, i_err, mu, mu_err, theta = pts
+    if len(i_d) < 3 or len(np.unique(np.round(theta, 6))) < 2:
+        return None
+    mu_err = np.where(np.isfinite(mu_err) & (mu_err > 0), mu_err, np.nan)
+    if not np.any(np.isfinite(mu_err)):
+        return friction.fit_friction_law(i_d, mu, None, np.nan_to_num(i_err))
+    mu_err = np.where(np.isfinite(mu_err), mu_err, np.nanmedian(mu_err))
+    return friction.fit_friction_law(i_d, mu, mu_err, np.nan_to_num(i_err))

@@ -1,0 +1,82 @@
+"""The friction-law methods (lib/frictionmethods.py): the jobs each needs, which result belongs
+to which, and the fit of their points."""
+import os
+
+import numpy as np
+import pytest
+
+from lib import frictionmethods as fm
+
+SRC = "campaigns/results/paper/chute-Dr4-Sr0.75-theta17-H30-seed1-graded1.h5"
+ATTRS = dict(Dr=4.0, Sr=0.75, H=30.0, L=50.0, poly=0.2, seed=1, theta=17.0, graded=1)
+
+
+def name(p):
+    return f"run-theta{p['theta']:g}.h5"
+
+
+def test_plan_orders_jobs_by_what_they_start_from():
+    jobs = fm.plan(SRC, ATTRS, name, "abc")
+    outs = [j.out for j in jobs]
+    assert [j.method for j in jobs] == ["c", "c", "b", "b", "a"]
+    assert outs[:2] == ["run-theta21.h5", "run-theta19.h5"]      # b's down leg needs 21 deg
+    up, down = jobs[2], jobs[3]
+    assert up.params == dict(source=SRC, rate=fm.RATE_FAST, thetaEnd=fm.THETA_TOP)
+    assert down.params["source"] == os.path.join(os.path.dirname(SRC), "run-theta21.h5")
+    assert down.params["rate"] == -fm.RATE_FAST and down.params["thetaEnd"] == 17.0
+    assert down.needs == ("run-theta21.h5",)
+    assert all(j.needs == (os.path.basename(SRC),) for j in jobs if j is not down)
+    assert jobs[4].params["rate"] == fm.RATE_SLOW
+    assert outs[4] == "ramps/" + fm.ramp_name(SRC, fm.RATE_SLOW, fm.THETA_TOP)
+    run = jobs[0].params                 # the source's grains, a new slope, method c's stop
+    assert run["init"] == SRC and run["seed"] == 1 and run["Dr"] == 4.0 and "graded" not in run
+    assert run["precision"] == fm.STEADY_STOP["precision"]
+
+
+def test_plan_b_alone_still_runs_the_top_slope_and_c_alone_no_ramps():
+    assert [(j.method, j.kind) for j in fm.plan(SRC, ATTRS, name, "b")] == [
+        ("c", "run"), ("b", "ramp"), ("b", "ramp")]
+    assert {j.kind for j in fm.plan(SRC, ATTRS, name, "c")} == {"run"}
+
+
+def test_plan_refuses_unknown_methods_and_a_source_above_the_slopes():
+    with pytest.raises(ValueError, match="unknown"):
+        fm.plan(SRC, ATTRS, name, "cd")
+    with pytest.raises(ValueError, match="theta=20"):
+        fm.plan(SRC, dict(ATTRS, theta=20.0), name)
+    # a mixture that stops at 17 deg starts its methods where it flows
+    down = fm.plan(SRC, dict(ATTRS, theta=18.0), name, "b")[-1]
+    assert down.params["thetaEnd"] == 18.0
+
+
+def test_ramp_name_is_campaign_ramps_rule():
+    assert fm.ramp_name("d/x-seed1.h5", -0.005, 17) == "x-seed1-ramp-0.005-to17.h5"
+    assert fm.ramp_name("x.h5", 0.001, 21.0) == "x-ramp+0.001-to21.h5"
+
+
+@pytest.mark.parametrize("kind, attrs, method", [
+    ("ramp", dict(theta=17.0, ramp_rate=0.001, ramp_thetaEnd=21.0), "a"),
+    ("ramp", dict(theta=17.0, ramp_rate=0.005, ramp_thetaEnd=21.0), "b"),
+    ("ramp", dict(theta=21.0, ramp_rate=-0.005, ramp_thetaEnd=17.0), "b"),
+    ("ramp", dict(theta=18.0, ramp_rate=-0.005, ramp_thetaEnd=21.0), "b"),
+    ("ramp", dict(theta=17.0, ramp_rate=0.001, ramp_thetaEnd=23.0), None),   # other range
+    ("ramp", dict(theta=17.0, ramp_rate=0.01, ramp_thetaEnd=21.0), None),    # other rate
+    ("run", dict(theta=19.0), "c"),
+    ("run", dict(theta=17.0), "c"),
+    ("run", dict(theta=23.0), None),
+])
+def test_method_of(kind, attrs, method):
+    assert fm.method_of(kind, attrs) == method
+
+
+def test_points_and_fit_recover_a_law():
+    phi, b = 0.26, 1.1
+    i_d = np.linspace(0.04, 0.12, 9)
+    ramp = dict(I_D=i_d, I_D_err=np.full(9, 1e-3), mu_star=phi + b * i_d,
+                mu_star_err=np.full(9, 2e-3), theta=np.linspace(17, 21, 9))
+    run = dict(I_D=0.04, I_D_err=1e-3, mu_star=phi + b * 0.04, mu_star_err=1e-3, theta=17.0)
+    pts = fm.points([("b", "ramp", ramp), ("c", "run", run), (None, "run", run)])
+    assert set(pts) == {"b", "c"} and len(pts["b"][0]) == 9 and len(pts["c"][0]) == 1
+    f = fm.fit(pts["b"])
+    assert f.phi == pytest.approx(phi) and f.b == pytest.approx(b) and f.dof == 7
+    assert fm.fit(pts["c"]) is None                   # one point: no law
