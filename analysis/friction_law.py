@@ -1,13 +1,15 @@
-"""Fit the friction law mu* = phi + b I_D (eq. 7) per mixture, from steady runs and theta ramps.
+"""Fit the friction law mu* = phi + b I_D (eq. 7) per mixture and per method of measuring it.
 
     python3 analysis/friction_law.py RUN.h5 [RAMP.h5 ...] --out DIR
 
-Each complete chute result whose flow is 'steady' gives one point (<I_D>, <mu*>) with block-
-averaging errors; each theta-ramp file gives one point per window. Points are grouped by
-mixture {Dr; Sr} (Sr = 0 is the quasi-monodisperse reference, whatever Dr says) and by kind
-(steady, ramp, and all together); every group with at least three points at two or more
-inclinations is fitted (lib/friction.py). Writes DIR/friction_law.csv (columns kind, Dr, Sr,
-n, phi, phi_err, b, b_err, cov (of phi and b), chi2, dof) and DIR/friction_law.png.
+Each complete chute result whose flow is 'steady' gives one point (<I_D>, <mu*>) with its
+honest errors (lib.summary); each theta-ramp file gives one point per window. Points are
+grouped by mixture {Dr; Sr} (Sr = 0 is the quasi-monodisperse reference, whatever Dr says) and
+by method (lib/frictionmethods.py): 'c' the steady runs, 'a' the slow ramps, 'b' the fast
+up-down ramp pairs, 'ramp' ramps at any other rate. Every group with at least three points
+at two or more slopes is fitted (lib/friction.py). Writes DIR/friction_law.csv (columns kind
+(the method), Dr, Sr, n, phi, phi_err, b, b_err, cov (of phi and b), chi2, dof) and
+DIR/friction_law.png.
 
 Runs that are not measured steady flows and campaign tables (summary.h5) are skipped with the
 reason. A file that is no readable result is reported in one line (file and reason), the
@@ -27,9 +29,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from lib import aggregate, friction, inputs, summary  # noqa: E402
+from lib import aggregate, friction, frictionmethods, inputs, summary  # noqa: E402
 
 FIELDS = ("kind", "Dr", "Sr", "n", "phi", "phi_err", "b", "b_err", "cov", "chi2", "dof")
+#: the groups fitted, in this order: the methods of lib/frictionmethods.py, then other ramps
+KINDS = tuple(frictionmethods.METHODS) + ("ramp",)
+STEADY = "c"                    #: the kind of a steady run's point
 
 
 def mixture(attrs):
@@ -37,10 +42,11 @@ def mixture(attrs):
     return (1.0, 0.0) if attrs["Sr"] == 0 else (float(attrs["Dr"]), float(attrs["Sr"]))
 
 
-def load_points(paths, bad=None):
-    """[(key, kind, theta, I_D, I_D_err, mu, mu_err)] from run and ramp files; skipped runs
-    and unreadable files are reported on stderr with the reason, the latter also appended to
-    the list ``bad`` if given."""
+def load_points(paths, bad=None, costs=None):
+    """[(key, kind, theta, I_D, I_D_err, mu, mu_err)] from run and ramp files (kind: the
+    method, KINDS); skipped runs and unreadable files are reported on stderr with the reason,
+    the latter also appended to the list ``bad`` if given. ``costs``, a dict if given, gets
+    {(key, kind): [(theta, wall time in s), ...]} of the results used."""
     pts, bad = [], ([] if bad is None else bad)
     for path in paths:
         try:
@@ -50,9 +56,13 @@ def load_points(paths, bad=None):
                 continue
             if kind == "theta ramp":
                 attrs, ramp = inputs.read_ramp(path)
+                kind = frictionmethods.method_of("ramp", attrs) or "ramp"
                 for k in range(len(ramp["t"])):
-                    pts.append((mixture(attrs), "ramp", ramp["theta"][k], ramp["I_D"][k],
+                    pts.append((mixture(attrs), kind, ramp["theta"][k], ramp["I_D"][k],
                                 ramp["I_D_err"][k], ramp["mu_star"][k], ramp["mu_star_err"][k]))
+                if costs is not None:
+                    costs.setdefault((mixture(attrs), kind), []).append(
+                        (float(attrs["theta"]), float(attrs.get("wall_time", np.nan))))
                 continue
             run = inputs.read_run(path)
         except inputs.BadInput as err:
@@ -65,8 +75,11 @@ def load_points(paths, bad=None):
             print(f"skip {path}: {why}", file=sys.stderr)
             continue
         fs = summary.of(run)
-        pts.append((mixture(a), "steady", a["theta"], fs["I_D"], fs["I_D_err"], fs["mu_star"],
+        pts.append((mixture(a), STEADY, a["theta"], fs["I_D"], fs["I_D_err"], fs["mu_star"],
                     fs["mu_star_err"]))
+        if costs is not None:
+            costs.setdefault((mixture(a), STEADY), []).append(
+                (float(a["theta"]), float(a.get("wall_time", np.nan))))
     return pts
 
 
@@ -83,8 +96,8 @@ def fit_groups(pts):
     rows = []
     keys = sorted({p[0] for p in pts})
     for key in keys:
-        for kind in ("steady", "ramp", "all"):
-            sel = [p for p in pts if p[0] == key and (kind == "all" or p[1] == kind)]
+        for kind in KINDS:
+            sel = [p for p in pts if p[0] == key and p[1] == kind]
             if fittable(sel):
                 continue
             x, xe, y, ye = (np.array([p[i] for p in sel], float) for i in (3, 4, 5, 6))
@@ -104,17 +117,17 @@ def plot(pts, rows, path):
         mono = key == (1.0, 0.0)
         label = "quasi-monodisperse" if mono else f"Dr={key[0]:g}, Sr={key[1]:g}"
         c = "k" if mono else colors[k % len(colors)]
-        for kind, marker in (("steady", "o" if mono else "s"), ("ramp", ".")):
+        for kind, marker in ((STEADY, "o" if mono else "s"), ("a", "."), ("b", "x"), ("ramp", "+")):
             sel = [p for p in pts if p[0] == key and p[1] == kind]
             if not sel:
                 continue
             x, xe, y, ye = (np.array([p[i] for p in sel], float) for i in (3, 4, 5, 6))
             ax.errorbar(x, y, xerr=xe, yerr=ye, fmt=marker, color=c,
                         mfc="none" if mono else c, label=f"{label} ({kind})")
-        # one line per kind of fit: steady points (time-averaged) and ramp windows differ in
-        # their errors and the ramp lags at high slopes, so their fits are shown apart
+        # one line per method: steady points (time-averaged) and ramp windows differ in their
+        # errors and a ramp lags behind its slope, so their fits are shown apart
         xs = np.linspace(0, max(p[3] for p in pts) * 1.1, 10)
-        for kind, style in (("steady", "-"), ("ramp", "--")):
+        for kind, style in ((STEADY, "-"), ("a", "--"), ("b", ":"), ("ramp", "-.")):
             fit = [r for r in rows if (r["Dr"], r["Sr"]) == key and r["kind"] == kind]
             if fit:
                 ax.plot(xs, fit[0]["phi"] + fit[0]["b"] * xs, style, color=c, lw=0.8,
@@ -138,14 +151,14 @@ def main(argv=None):
     pts = load_points(a.files, bad)
     rows = fit_groups(pts)
     for key in sorted({p[0] for p in pts}):
-        for kind in ("steady", "ramp"):
+        for kind in KINDS:
             sel = [p for p in pts if p[0] == key and p[1] == kind]
             if sel and fittable(sel):
                 print(f"no {kind} fit for Dr={key[0]:g} Sr={key[1]:g}: {fittable(sel)}",
                       file=sys.stderr)
     if not rows:
-        n_steady = sum(p[1] == "steady" for p in pts)
-        n_ramp = sum(p[1] == "ramp" for p in pts)
+        n_steady = sum(p[1] == STEADY for p in pts)
+        n_ramp = sum(p[1] != STEADY for p in pts)
         print(f"friction_law.py: no fit: {n_steady} steady points"
               + (f" and {n_ramp} ramp windows" if n_ramp else "")
               + ", need >= 2 distinct slopes/I (and >= 3 points) in one mixture; nothing written",

@@ -9,7 +9,8 @@ DIRs hold chute results and theta-ramp results (.h5). Writes to FIGDIR:
   flow at the same slope (circles), and D(y) (grey, top axis), one panel per mixture (Fig. 2b);
 - fig3a.png: I_D(y) of each mixture against the quasi-monodisperse I(y) (Fig. 3a), with the
   central part (lib.rheology.central_part) shaded;
-- fig3b.png and friction_law.csv: mu*(I_D) and the fits of eq. (7) (analysis/friction_law.py);
+- fig3b.png, friction_law.csv (the campaign method's law per mixture) and
+  friction_methods.csv (every method's): mu*(I_D) and the fits of eq. (7) (analysis/friction_law.py);
 - collapse.png: I_D(y) / I_mono and I(y) / I_mono against D(y) over the central part of
   each mixture at --theta, the quasi-monodisperse I taken at the same pressure
   (lib.rheology.collapse): the paper's claim is I_D / I_mono = 1 whatever D;
@@ -39,7 +40,7 @@ import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
 
 from analysis import friction_law  # noqa: E402
-from lib import aggregate, errors, friction, inputs, rheology, summary  # noqa: E402
+from lib import aggregate, errors, friction, frictionmethods, inputs, rheology, summary  # noqa: E402
 
 #: input files that could not be read (reported on stderr; main exits 1)
 BAD = []
@@ -145,11 +146,7 @@ def fig_phi_b(fits, path):
     """phi and b of eq. (7) against D_r, one curve per S_r, with one-standard-error bars; the
     quasi-monodisperse law at D_r = 1 (dashed line)."""
     fig, (ax_phi, ax_b) = plt.subplots(1, 2, figsize=(8.0, 3.4))
-    best = {}
-    for r in fits:                      # per mixture: the steady fit if any, else all points
-        key = (r["Dr"], r["Sr"])
-        if key not in best or (r["kind"] == "steady" and best[key]["kind"] != "steady"):
-            best[key] = r
+    best = {(r["Dr"], r["Sr"]): r for r in fits if r["kind"] == frictionmethods.CAMPAIGN}
     mono = best.pop((1.0, 0.0), None)
     for sr in sorted({k[1] for k in best}):
         ks = sorted(k for k in best if k[1] == sr)
@@ -279,13 +276,12 @@ def table(runs, fits, path, theta, skipped=None):
              "D bottom -> top | verdict |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     mono_fit = next((r for r in fits if (r["Dr"], r["Sr"]) == (1.0, 0.0)
-                     and r["kind"] == "steady"), None)
+                     and r["kind"] == frictionmethods.CAMPAIGN), None)
     keys = sorted(set(runs) | {(r["Dr"], r["Sr"]) for r in fits} | set(skipped))
     for key in keys:
-        # the steady runs' fit when there is one (time-averaged points; a ramp lags at high
-        # slopes and its window errors are small), else all points together
-        fit = next((r for kind in ("steady", "all") for r in fits
-                    if (r["Dr"], r["Sr"]) == key and r["kind"] == kind), None)
+        # the campaign method's fit (lib.frictionmethods.CAMPAIGN)
+        fit = next((r for r in fits if (r["Dr"], r["Sr"]) == key
+                    and r["kind"] == frictionmethods.CAMPAIGN), None)
         phi = f"{fit['phi']:.3f} ± {fit['phi_err']:.3f}" if fit else "–"
         b = f"{fit['b']:.2f} ± {fit['b_err']:.2f}" if fit else "–"
         n = str(fit["n"]) if fit else "0"
@@ -358,10 +354,14 @@ def main(argv=None):
     fig_collapse(runs, os.path.join(a.out, "collapse.png"), a.theta)
     pts = friction_law.load_points(files)
     fits = friction_law.fit_groups(pts)
-    with open(os.path.join(a.out, "friction_law.csv"), "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=friction_law.FIELDS)
-        w.writeheader()
-        w.writerows(fits)
+    # friction_law.csv: one law per mixture, by the campaign's method; friction_methods.csv:
+    # every method's fit (the comparison of docs/study.md)
+    campaign = [r for r in fits if r["kind"] == frictionmethods.CAMPAIGN]
+    for name, rows in (("friction_law.csv", campaign), ("friction_methods.csv", fits)):
+        with open(os.path.join(a.out, name), "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=friction_law.FIELDS)
+            w.writeheader()
+            w.writerows(rows)
     if pts:
         friction_law.plot(pts, fits, os.path.join(a.out, "fig3b.png"))
     fig_phi_b(fits, os.path.join(a.out, "phi_b.png"))

@@ -26,7 +26,7 @@ sys.path.insert(0, ROOT)
 from analysis import friction_law, paper_figures  # noqa: E402
 import numpy as np  # noqa: E402
 
-from lib import claims, errors, h5schema, replicas, results, rheology, stats, summary  # noqa: E402
+from lib import claims, errors, frictionmethods, h5schema, replicas, results, rheology, stats, summary  # noqa: E402
 from lib import scene as scene_lib  # noqa: E402
 
 STUDY = os.path.join(ROOT, "docs", "study.md")
@@ -76,11 +76,7 @@ def mixtures_table(runs, fits):
         key = friction_law.mixture(a)
         if key not in by_key or a["seed"] < by_key[key].attrs["seed"]:
             by_key[key] = run
-    fit_of = {}
-    for r in fits:
-        k = (r["Dr"], r["Sr"])
-        if k not in fit_of or (r["kind"] == "steady" and fit_of[k]["kind"] != "steady"):
-            fit_of[k] = r
+    fit_of = {(r["Dr"], r["Sr"]): r for r in fits if r["kind"] == frictionmethods.CAMPAIGN}
     lines = ["| Dr | Sr | start | state | steady from / end (t0) | ⟨I_𝒟⟩ | ⟨I⟩ | ⟨μ*⟩ | central 𝒟 "
              "| ν | H | surface v_x | basal slip | large grains' y | φ | b | cost (core-min) |",
              "|" + "---|" * 17]
@@ -300,12 +296,66 @@ def replica_diagnostics(runs):
     return "\n".join(lines)
 
 
+def method_rows(pts, fits, costs):
+    """[{key, method, fit, cost, z_phi, z_b}] for every mixture with a ramp method fitted: its
+    fits by each method (lib/frictionmethods.py), the marginal cost in core-seconds, and the
+    differences from the slow ramp (method a) in combined standard errors."""
+    fit_of = {((r["Dr"], r["Sr"]), r["kind"]): r for r in fits}
+    keys = sorted({k for k, m in fit_of if m in ("a", "b")})
+    rows = []
+    for key in keys:
+        spent = {m: v for (k, m), v in costs.items() if k == key}
+        ref = fit_of.get((key, "a"))
+        for method in frictionmethods.METHODS:
+            f = fit_of.get((key, method))
+            if f is None:
+                continue
+            z = {q: ((f[q] - ref[q]) / math.hypot(f[q + "_err"], ref[q + "_err"])
+                     if ref is not None and method != "a" else (0.0 if method == "a" else math.nan))
+                 for q in ("phi", "b")}
+            rows.append(dict(key=key, method=method, fit=f, phi_err=f["phi_err"],
+                             b_err=f["b_err"], cost=frictionmethods.marginal_cost(method, spent),
+                             z_phi=z["phi"], z_b=z["b"],
+                             slopes=sorted({round(p[2], 1) for p in pts
+                                            if p[0] == key and p[1] == method})))
+    return rows
+
+
+def methods_table(pts, fits, costs):
+    """Markdown: the friction-law methods compared (issue 11, section 2) and the choice."""
+    rows = method_rows(pts, fits, costs)
+    if not rows:
+        return "No mixture has a ramp-measured law yet: the comparison is not measured."
+    lines = ["| mixture | method | points | slopes (deg) | cost (core-min) | φ | b | χ²/dof "
+             "| φ − φ_a (σ) | b − b_a (σ) |", "|" + "---|" * 10]
+    for r in rows:
+        f, key = r["fit"], r["key"]
+        name = "mono" if key == (1.0, 0.0) else f"Dr {key[0]:g} Sr {key[1]:g}"
+        span = f"{min(r['slopes']):g}–{max(r['slopes']):g}" if len(r["slopes"]) > 3 else \
+            ", ".join(f"{t:g}" for t in r["slopes"])
+        chi = f"{f['chi2'] / f['dof']:.2f}" if f["dof"] > 0 else "–"
+        zs = ["–" if not math.isfinite(r[q]) else ("ref." if r["method"] == "a" else f"{r[q]:+.1f}")
+              for q in ("z_phi", "z_b")]
+        lines.append(f"| {name} | {r['method']}: {frictionmethods.METHODS[r['method']]} | "
+                     f"{f['n']} | {span} | {r['cost'] / 60:.0f} | {pm(f['phi'], f['phi_err'])} | "
+                     f"{pm(f['b'], f['b_err'])} | {chi} | {zs[0]} | {zs[1]} |")
+    best, why = frictionmethods.choose(rows)
+    lines += ["", f"Targets: φ to ±{frictionmethods.TARGET['phi_err']:g} and b to "
+              f"±{frictionmethods.TARGET['b_err']:g} (one standard error). Choice: "
+              + (f"**method {best}** ({why})." if best else f"none yet ({why}).")
+              + f" The campaign measures every mixture's law by method "
+              f"{frictionmethods.CAMPAIGN} (`lib.frictionmethods.CAMPAIGN`)."]
+    return "\n".join(lines)
+
+
 def blocks(dirs):
     """{(file, block name): markdown} of every generated block."""
     runs = load(dirs)
     files = [f for d in dirs for f in sorted(glob.glob(os.path.join(d, "*.h5")))
              + sorted(glob.glob(os.path.join(d, "ramps", "*.h5")))]
-    fits = friction_law.fit_groups(friction_law.load_points(files))
+    costs = {}
+    pts = friction_law.load_points(files, costs=costs)
+    fits = friction_law.fit_groups(pts)
     steady = paper_figures.steady_runs([p for p, _ in runs], THETA)
     sizes = results.sizes(dirs[0]) if dirs else {}
     size_text = (f"{len(sizes)} result files, {sum(sizes.values()) / 1e6:.1f} MB in all, "
@@ -313,6 +363,7 @@ def blocks(dirs):
     return {
         (STUDY, "mixtures"): mixtures_table(runs, fits),
         (STUDY, "claims"): claims_table(steady),
+        (STUDY, "friction-methods"): methods_table(pts, fits, costs),
         (STUDY, "data"): f"`{os.path.relpath(dirs[0], ROOT)}`: {size_text}.",
         (BENCHMARK, "replicas"): replica_table(runs),
         (BENCHMARK, "replica-diagnostics"): replica_diagnostics(runs),
@@ -365,7 +416,7 @@ def main(argv=None):
         paper_figures.main(a.results + [os.path.join(d, "ramps") for d in a.results
                                         if os.path.isdir(os.path.join(d, "ramps"))]
                            + ["--out", out, "--theta", f"{THETA:g}"])
-        for name in ("friction_law.csv", "paper_table.md"):
+        for name in ("friction_law.csv", "friction_methods.csv", "paper_table.md"):
             mine, theirs = os.path.join(out, name), os.path.join(FIGDIR, name)
             if a.check and (not os.path.exists(theirs)
                             or open(mine).read() != open(theirs).read()):

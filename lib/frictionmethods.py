@@ -27,8 +27,8 @@ import numpy as np
 
 from . import friction
 
-__all__ = ["THETA0", "THETA_TOP", "SLOPES", "RATE_SLOW", "RATE_FAST", "STEADY_STOP", "METHODS", "Job", "plan",
-           "ramp_name", "method_of", "points", "fit"]
+__all__ = ["THETA0", "THETA_TOP", "SLOPES", "RATE_SLOW", "RATE_FAST", "STEADY_STOP", "CAMPAIGN", "TARGET", "METHODS", "Job", "plan",
+           "ramp_name", "method_of", "points", "fit", "marginal_cost", "choose"]
 
 THETA0 = 17.0               #: deg, the campaign's slope: every method starts from its steady state
 THETA_TOP = 21.0            #: deg, the top of the measured range (I_D from ~0.04 to ~0.15)
@@ -38,6 +38,12 @@ RATE_FAST = 0.005           #: deg/t0, method b (800 t0 per leg)
 #: method c's stop: 3 % on <I_D> or 1500 t0 (from a steady neighbour the relaxation takes
 #: ~150 t0; mixtures with few large grains do not reach 2 % in 3000 t0: docs/study.md)
 STEADY_STOP = {"precision": 0.03, "tEnd": 1500.0}
+
+#: the method the campaign measures every mixture's law with (campaigns/reproduce): the
+#: cheapest that met the targets on the comparison's scenes, docs/study.md "friction-law methods"
+CAMPAIGN = "c"
+#: one-standard-error targets of a mixture's law (issue 11)
+TARGET = {"phi_err": 0.005, "b_err": 0.08}
 
 METHODS = {"a": f"slow ramp {THETA0:g} -> {THETA_TOP:g} deg at {RATE_SLOW:g} deg/t0",
            "b": f"up-down ramp pair {THETA0:g} <-> {THETA_TOP:g} deg at {RATE_FAST:g} deg/t0",
@@ -111,27 +117,20 @@ def plan(source, source_params, run_name, methods="abc"):
 
 
 def method_of(kind, attrs):
-    """The method a result belongs to ('a', 'b', 'c') or None.
+    """The method a result belongs to: 'a' or 'b' for a ramp at RATE_SLOW or RATE_FAST (either
+    direction), None for a ramp at another rate; 'c' for a chute run (its slope is where it
+    was run: the campaign's runs are at THETA0 and SLOPES).
 
     ``kind`` is 'run' or 'ramp' (lib.results.kind_of); ``attrs`` the result's root attributes
-    (a ramp's: its source's, with ``theta`` its start, and its own as ``ramp_rate``,
-    ``ramp_thetaEnd``). A ramp belongs to a or b by its rate if it runs between THETA_TOP and
-    a slope from THETA0 up; a run at a slope from THETA0 to THETA_TOP counts for c (at the
-    start slope whatever its own start: it is the common start of all methods).
+    (a ramp's own parameters are its ``ramp_<name>`` attributes).
     """
-    inside = lambda th: THETA0 - 1e-6 <= th <= THETA_TOP + 1e-6   # noqa: E731
-    if kind == "ramp":
-        ends = (float(attrs["theta"]), float(attrs["ramp_thetaEnd"]))    # start, end
-        if not (all(inside(th) for th in ends) and
-                any(math.isclose(th, THETA_TOP, abs_tol=1e-6) for th in ends)):
-            return None
-        rate = abs(float(attrs["ramp_rate"]))
-        if math.isclose(rate, RATE_SLOW, rel_tol=1e-6):
-            return "a"
-        if math.isclose(rate, RATE_FAST, rel_tol=1e-6):
-            return "b"
-        return None
-    return "c" if inside(float(attrs["theta"])) else None
+    if kind != "ramp":
+        return "c"
+    rate = abs(float(attrs["ramp_rate"]))
+    for method, r in (("a", RATE_SLOW), ("b", RATE_FAST)):
+        if math.isclose(rate, r, rel_tol=1e-6):
+            return method
+    return None
 
 
 def points(results):
@@ -161,3 +160,51 @@ def fit(pts):
         return friction.fit_friction_law(i_d, mu, None, np.nan_to_num(i_err))
     mu_err = np.where(np.isfinite(mu_err), mu_err, np.nanmedian(mu_err))
     return friction.fit_friction_law(i_d, mu, mu_err, np.nan_to_num(i_err))
+
+
+def marginal_cost(method, spent):
+    """Core-seconds a method adds to a mixture's profile run.
+
+    ``spent`` is {kind: [(slope or ramp start in deg, wall time in s), ...]} of the mixture's
+    results (analysis/friction_law.load_points' ``costs``). Method c: its steady runs other
+    than those at the mixture's lowest slope (its profile run and replicas, which every method
+    starts from); a and b: their ramps, b also its down leg's start, the steady run at
+    THETA_TOP (shared with c when both are measured).
+    """
+    steady = spent.get("c", [])
+    start = min((th for th, _ in steady), default=THETA0)
+    if method == "c":
+        return sum(w for th, w in steady if th > start + 1e-6)
+    total = sum(w for _, w in spent.get(method, []))
+    if method == "b":
+        total += sum(w for th, w in steady if math.isclose(th, THETA_TOP, abs_tol=1e-6))
+    return total
+
+
+def choose(rows):
+    """(method, reason): the cheapest method that meets TARGET and agrees with the slow ramp
+    on every mixture where all three were measured, or (None, reason).
+
+    ``rows``: [{key, method, phi_err, b_err, cost, z_phi, z_b}] with z the differences from
+    method a in combined standard errors (0 for a itself) and cost its marginal core-seconds.
+    """
+    by_key = {}
+    for r in rows:
+        by_key.setdefault(r["key"], {})[r["method"]] = r
+    full = {k: m for k, m in by_key.items() if set(m) >= set(METHODS)}
+    if not full:
+        return None, "no mixture has all three methods measured"
+    ok, total = [], {}
+    for method in METHODS:
+        rs = [m[method] for m in full.values()]
+        if all(r["phi_err"] <= TARGET["phi_err"] and r["b_err"] <= TARGET["b_err"]
+               and abs(r["z_phi"]) <= 2 and abs(r["z_b"]) <= 2 for r in rs):
+            ok.append(method)
+        total[method] = sum(r["cost"] for r in rs)
+    if not ok:
+        return None, (f"no method meets phi +- {TARGET['phi_err']:g}, b +- {TARGET['b_err']:g} "
+                      f"and agrees with the slow ramp on all of {len(full)} mixture(s)")
+    best = min(ok, key=lambda m: total[m])
+    return best, (f"cheapest of the methods within phi +- {TARGET['phi_err']:g}, "
+                  f"b +- {TARGET['b_err']:g} and 2 sigma of the slow ramp on {len(full)} "
+                  f"mixture(s): {', '.join(sorted(ok))}")

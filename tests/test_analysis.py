@@ -69,7 +69,7 @@ def test_friction_law_recovers_phi_and_b(tmp_path):
     assert "skip" in res.stderr and "bad.h5" in res.stderr
     assert "summary.h5: not a chute or ramp result" in res.stderr
     rows = list(csv.DictReader(open(tmp_path / "out" / "friction_law.csv")))
-    steady = [r for r in rows if r["kind"] == "steady"]
+    steady = [r for r in rows if r["kind"] == "c"]          # method c: steady runs
     assert {(float(r["Dr"]), float(r["Sr"])) for r in steady} == {(1.0, 0.0), (3.0, 0.5)}
     for r in steady:
         assert float(r["n"]) == 4

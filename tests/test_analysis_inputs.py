@@ -92,7 +92,7 @@ def test_friction_law_fits_the_good_files_and_reports_the_bad_ones(tmp_path, bad
     assert res.returncode == 1
     one_line_each(res.stderr, "friction_law.py", bad)
     assert "4 of 7 files unreadable" in res.stderr
-    assert (tmp_path / "out" / "friction_law.csv").read_text().count("\n") == 3   # header, steady and all
+    assert (tmp_path / "out" / "friction_law.csv").read_text().count("\n") == 2   # header, the steady fit
 
 
 def test_ramp_vs_steady_on_bad_files(tmp_path, bad):

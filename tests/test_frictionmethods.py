@@ -58,12 +58,9 @@ def test_ramp_name_is_campaign_ramps_rule():
     ("ramp", dict(theta=17.0, ramp_rate=0.001, ramp_thetaEnd=21.0), "a"),
     ("ramp", dict(theta=17.0, ramp_rate=0.005, ramp_thetaEnd=21.0), "b"),
     ("ramp", dict(theta=21.0, ramp_rate=-0.005, ramp_thetaEnd=17.0), "b"),
-    ("ramp", dict(theta=18.0, ramp_rate=-0.005, ramp_thetaEnd=21.0), "b"),
-    ("ramp", dict(theta=17.0, ramp_rate=0.001, ramp_thetaEnd=23.0), None),   # other range
     ("ramp", dict(theta=17.0, ramp_rate=0.01, ramp_thetaEnd=21.0), None),    # other rate
     ("run", dict(theta=19.0), "c"),
-    ("run", dict(theta=17.0), "c"),
-    ("run", dict(theta=23.0), None),
+    ("run", dict(theta=23.0), "c"),
 ])
 def test_method_of(kind, attrs, method):
     assert fm.method_of(kind, attrs) == method
@@ -80,3 +77,30 @@ def test_points_and_fit_recover_a_law():
     f = fm.fit(pts["b"])
     assert f.phi == pytest.approx(phi) and f.b == pytest.approx(b) and f.dof == 7
     assert fm.fit(pts["c"]) is None                   # one point: no law
+
+
+def test_marginal_cost_leaves_out_the_common_start():
+    spent = {"c": [(17.0, 600.0), (17.0, 900.0), (19.0, 300.0), (21.0, 400.0)],
+             "a": [(17.0, 1200.0)], "b": [(17.0, 200.0), (21.0, 250.0)]}
+    assert fm.marginal_cost("c", spent) == 700.0
+    assert fm.marginal_cost("a", spent) == 1200.0
+    assert fm.marginal_cost("b", spent) == 200.0 + 250.0 + 400.0     # and its 21 deg start
+    assert fm.marginal_cost("c", {"c": [(18.0, 5.0), (19.0, 7.0)]}) == 7.0   # starts at 18
+
+
+def row(key, method, cost, phi_err=0.002, b_err=0.03, z=0.0):
+    return dict(key=key, method=method, cost=cost, phi_err=phi_err, b_err=b_err, z_phi=z, z_b=z)
+
+
+def test_choose_the_cheapest_method_that_meets_the_targets_everywhere():
+    rows = [row("m", "a", 100), row("m", "b", 40), row("m", "c", 30),
+            row("x", "a", 100), row("x", "b", 40), row("x", "c", 30, b_err=0.09)]
+    assert fm.choose(rows)[0] == "b"                 # c misses b's target on x
+    rows[-1] = row("x", "c", 30, z=2.5)
+    assert fm.choose(rows)[0] == "b"                 # c disagrees with the slow ramp on x
+    rows[-1] = row("x", "c", 30)
+    assert fm.choose(rows)[0] == "c"
+    assert fm.choose(rows[:2])[0] is None            # no mixture with all three
+    bad = [row("m", m, 1, phi_err=0.01) for m in "abc"]
+    best, why = fm.choose(bad)
+    assert best is None and "no method meets" in why

@@ -61,3 +61,17 @@ def test_the_error_model_in_force_is_the_one_the_committed_replicas_give():
     from lib import errors, replicas
     runs = study_docs.load(study_docs.DEFAULT_RESULTS)
     assert replicas.calibrate(study_docs.replica_scenes(runs)) == errors.FLOOR
+
+
+def test_the_campaign_friction_method_is_the_one_the_committed_comparison_chooses():
+    """lib.frictionmethods.CAMPAIGN must be the method the committed comparison chooses (once
+    some mixture has all three measured), as errors.FLOOR must be what the replicas give."""
+    import glob
+    from analysis import friction_law
+    from lib import frictionmethods
+    d = study_docs.DEFAULT_RESULTS[0]
+    files = sorted(glob.glob(os.path.join(d, "*.h5")) + glob.glob(os.path.join(d, "ramps", "*.h5")))
+    costs = {}
+    pts = friction_law.load_points(files, costs=costs)
+    best, why = frictionmethods.choose(study_docs.method_rows(pts, friction_law.fit_groups(pts), costs))
+    assert best in (None, frictionmethods.CAMPAIGN), why
