@@ -69,12 +69,13 @@ def mixtures_table(runs, fits):
     """Markdown: per mixture of the paper at THETA (and the quasi-monodisperse layer), the
     campaign's run (lowest seed): state, flow summary, fit and cost; missing ones say so."""
     by_key = {}
-    for path, run in runs:
+    for path, run in runs:      # at THETA, or the lowest slope where a mixture flows (not init)
         a = run.attrs
-        if abs(a["theta"] - THETA) > 1e-6:
+        if a.get("init") or not THETA - 1e-6 <= a["theta"] < min(frictionmethods.SLOPES) - 1e-6:
             continue
         key = friction_law.mixture(a)
-        if key not in by_key or a["seed"] < by_key[key].attrs["seed"]:
+        old = by_key.get(key)
+        if old is None or (a["theta"], a["seed"]) < (old.attrs["theta"], old.attrs["seed"]):
             by_key[key] = run
     fit_of = {(r["Dr"], r["Sr"]): r for r in fits if r["kind"] == frictionmethods.CAMPAIGN}
     lines = ["| Dr | Sr | start | state | steady from / end (t0) | ⟨I_𝒟⟩ | ⟨I⟩ | ⟨μ*⟩ | central 𝒟 "
@@ -93,8 +94,9 @@ def mixtures_table(runs, fits):
         cost = a["wall_time"] / 60
         total += cost
         ts = a.get("t_steady", math.nan)
+        slope = "" if abs(a["theta"] - THETA) < 1e-6 else f", at {a['theta']:g}°"
         lines.append(
-            f"| {label[0]} | {label[1]} | {_start(a)} | {a['steady']} | "
+            f"| {label[0]} | {label[1]} | {_start(a)}{slope} | {a['steady']} | "
             f"{'–' if not math.isfinite(ts) else f'{ts:.0f}'} / {a['t_reached']:.0f} | "
             f"{pm(s['I_D'], s['I_D_err'])} | {pm(s['I'], s['I_err'])} | "
             f"{pm(s['mu_star'], s['mu_star_err'])} | {pm(s['D_central'], s['D_central_err'])} | "
@@ -296,6 +298,42 @@ def replica_diagnostics(runs):
     return "\n".join(lines)
 
 
+def cost_table(files):
+    """Markdown: the measured cost of the committed results, by what they are for: the wall
+    time (``wall_time``, s) of each single-threaded job, summed in core-hours."""
+    parts = {}
+    lowest = {}
+    runs = []
+    for f in files:
+        kind = results.kind_of(f)
+        if kind == "ramp":
+            attrs = h5schema.read_ramp(f)[0]
+            part = f"friction-law comparison: method {frictionmethods.method_of('ramp', attrs) or '?'} ramps"
+            parts.setdefault(part, []).append(float(attrs.get("wall_time", math.nan)))
+        elif kind == "run":
+            a = h5schema.read_run(f).attrs
+            runs.append(a)
+            if not a.get("init"):
+                key = (friction_law.mixture(a), a["theta"])
+                lowest[key] = min(lowest.get(key, a["seed"]), a["seed"])
+    for a in runs:
+        if a.get("init"):
+            part = "friction laws: method c steady runs from a 17° state"
+        elif a["seed"] == lowest[(friction_law.mixture(a), a["theta"])]:
+            part = "profiles: each scene's campaign run"
+        else:
+            part = "replicas: further seeds of a scene (docs/benchmark.md)"
+        parts.setdefault(part, []).append(float(a.get("wall_time", math.nan)))
+    if not parts:
+        return "No results yet."
+    lines = ["| part | results | core-hours |", "|---|---|---|"]
+    for part in sorted(parts):
+        lines.append(f"| {part} | {len(parts[part])} | {np.nansum(parts[part]) / 3600:.2f} |")
+    total = sum(np.nansum(v) for v in parts.values()) / 3600
+    lines.append(f"| **all** | {sum(len(v) for v in parts.values())} | **{total:.2f}** |")
+    return "\n".join(lines)
+
+
 def method_rows(pts, fits, costs):
     """[{key, method, fit, cost, z_phi, z_b}] for every mixture with a ramp method fitted: its
     fits by each method (lib/frictionmethods.py), the marginal cost in core-seconds, and the
@@ -364,6 +402,7 @@ def blocks(dirs):
         (STUDY, "mixtures"): mixtures_table(runs, fits),
         (STUDY, "claims"): claims_table(steady),
         (STUDY, "friction-methods"): methods_table(pts, fits, costs),
+        (STUDY, "cost"): cost_table(files),
         (STUDY, "data"): f"`{os.path.relpath(dirs[0], ROOT)}`: {size_text}.",
         (BENCHMARK, "replicas"): replica_table(runs),
         (BENCHMARK, "replica-diagnostics"): replica_diagnostics(runs),
