@@ -26,7 +26,7 @@ sys.path.insert(0, ROOT)
 from analysis import friction_law, paper_figures  # noqa: E402
 import numpy as np  # noqa: E402
 
-from lib import claims, errors, frictionmethods, h5schema, replicas, results, rheology, stats, summary  # noqa: E402
+from lib import aggregate, claims, errors, frictionmethods, h5schema, replicas, results, rheology, stats, summary  # noqa: E402
 from lib import scene as scene_lib  # noqa: E402
 
 STUDY = os.path.join(ROOT, "docs", "study.md")
@@ -298,6 +298,51 @@ def replica_diagnostics(runs):
     return "\n".join(lines)
 
 
+#: quantities of the halves check (few large grains): the flow's level, the large grains'
+#: height (the slowest to settle with few of them) and the mean velocity
+HALVES = ("I_D", "y_large", "vx_mean")
+
+
+def halves_table(runs):
+    """Markdown: are a single run's errors honest with few large grains? Each steady mixture
+    run at THETA (every seed) cut into the two halves of its averaging window (lib.benchmark.sub_window,
+    as benchmarks/averaging.py does), the halves' difference in their combined stated errors
+    (the within-run errors, before the seed-to-seed floor): z ~ N(0, 1) if the errors hold.
+    Pooled chi2/dof per group: D_r >= 6 (the paper's new ground: 6 to 31 large grains) and
+    the others."""
+    from lib import benchmark
+    lines = ["| mixture | large grains | window (t0) | " + " | ".join(
+        f"z({q})" for q in HALVES) + " |", "|" + "---|" * (3 + len(HALVES))]
+    pooled = {}
+    for path, run in runs:
+        a = run.attrs
+        if (a["Sr"] == 0 or a.get("init") or abs(a["theta"] - THETA) > 1e-6
+                or aggregate.why_unusable(a, run.profiles is not None)):
+            continue
+        n = len(run.profiles.blocks["nu"])
+        half = n // 2
+        if half < 2:
+            continue
+        s1, s2 = (summary.flow_summary(benchmark.sub_window(run, first, half), honest=False)
+                  for first in (0, n - half))
+        z = {q: (s1[q] - s2[q]) / math.hypot(s1[q + "_err"], s2[q + "_err"]) for q in HALVES}
+        group = "D_r ≥ 6" if a["Dr"] >= 6 else "D_r ≤ 4"
+        for q in HALVES:
+            if math.isfinite(z[q]):
+                pooled.setdefault((group, q), []).append(z[q])
+        lines.append(f"| Dr {a['Dr']:g} Sr {a['Sr']:g} seed {a['seed']} | {int(a['N_l'])} | "
+                     f"{s1['t_from']:.0f}–{s2['t_to']:.0f} | "
+                     + " | ".join(f"{z[q]:+.1f}" for q in HALVES) + " |")
+    if not pooled:
+        return "No steady mixture run at 17° yet."
+    lines += ["", "| group | quantity | runs | Σz²/n | 95 % upper bound |", "|---|---|---|---|---|"]
+    for (group, q), zs in sorted(pooled.items()):
+        n = len(zs)
+        lines.append(f"| {group} | {q} | {n} | {np.mean(np.square(zs)):.2f} | "
+                     f"{replicas.sps.chi2.ppf(0.975, n) / n:.2f} |")
+    return "\n".join(lines)
+
+
 def cost_table(files):
     """Markdown: the measured cost of the committed results, by what they are for: the wall
     time (``wall_time``, s) of each single-threaded job, summed in core-hours."""
@@ -403,6 +448,7 @@ def blocks(dirs):
         (STUDY, "claims"): claims_table(steady),
         (STUDY, "friction-methods"): methods_table(pts, fits, costs),
         (STUDY, "cost"): cost_table(files),
+        (STUDY, "few-large"): halves_table(runs),
         (STUDY, "data"): f"`{os.path.relpath(dirs[0], ROOT)}`: {size_text}.",
         (BENCHMARK, "replicas"): replica_table(runs),
         (BENCHMARK, "replica-diagnostics"): replica_diagnostics(runs),
