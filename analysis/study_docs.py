@@ -330,7 +330,9 @@ def halves_table(runs):
         for q in HALVES:
             if math.isfinite(z[q]):
                 pooled.setdefault((group, q), []).append(z[q])
-        lines.append(f"| Dr {a['Dr']:g} Sr {a['Sr']:g} seed {a['seed']} | {int(a['N_l'])} | "
+        n_l = a.get("N_l", math.nan)
+        lines.append(f"| Dr {a['Dr']:g} Sr {a['Sr']:g} seed {a['seed']} | "
+                     f"{'–' if not math.isfinite(n_l) else int(n_l)} | "
                      f"{s1['t_from']:.0f}–{s2['t_to']:.0f} | "
                      + " | ".join(f"{z[q]:+.1f}" for q in HALVES) + " |")
     if not pooled:
@@ -467,7 +469,7 @@ def fill(text, name, body):
 
 def hand_numbers(text):
     """Decimal numbers outside generated blocks and code of a markdown text (lines)."""
-    text = re.sub(r"<!-- generated:(\w+) -->.*?<!-- /generated:\1 -->", "", text, flags=re.S)
+    text = re.sub(r"<!-- generated:([\w-]+) -->.*?<!-- /generated:\1 -->", "", text, flags=re.S)
     text = re.sub(r"```.*?```", "", text, flags=re.S)
     text = re.sub(r"`[^`]*`", "", text)
     return [ln for ln in text.splitlines() if re.search(r"\d\.\d", ln)]

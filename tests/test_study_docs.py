@@ -17,6 +17,7 @@ def test_the_study_pages_are_what_the_committed_results_give():
 
 def test_a_hand_written_number_is_found_and_generated_ones_are_not():
     text = ("We find 0.0341 here.\n<!-- generated:x -->\n| 0.12 |\n<!-- /generated:x -->\n"
+            "<!-- generated:few-large -->\n| 3.24 |\n<!-- /generated:few-large -->\n"
             "`tAvg=0.5` and θ = 17° are fine\n```\nrun 2.5\n```\n")
     assert study_docs.hand_numbers(text) == ["We find 0.0341 here."]
 
