@@ -113,8 +113,9 @@ def mixtures_table(runs, fits):
     return "\n".join(lines)
 
 
-def claims_table(by_key):
-    """Markdown: the paper's claims (section 4), each with its measure per mixture."""
+def claims_table(by_key, fits=None):
+    """Markdown: the paper's claims (section 4), each with its measure per mixture; ``fits``:
+    the friction-law fits (analysis/friction_law.fit_groups) for claim (viii)."""
     mono = by_key.get((1.0, 0.0))
     bi = {k: r for k, r in sorted(by_key.items()) if k != (1.0, 0.0)}
     name = lambda k: f"Dr {k[0]:g} Sr {k[1]:g}"  # noqa: E731
@@ -178,8 +179,34 @@ def claims_table(by_key):
     else:
         row("(vii) I_𝒟 collapses on the quasi-monodisperse I where I does not",
             "needs the quasi-monodisperse layer at the same slope", [], {})
-    row("(viii) φ and b depend on the mixture, b decreasing for large D_r and S_r",
-        "fits of eq. (7) per mixture (table above)", [], {})
+    laws = {(f["Dr"], f["Sr"]): f for f in (fits or []) if f["kind"] == frictionmethods.CAMPAIGN}
+    mono_law = laws.pop((1.0, 0.0), None)
+    if mono_law is not None:
+        zs = {k: claims.law_difference(f, mono_law) for k, f in sorted(laws.items())}
+        row("(viii) φ and b depend on the mixture",
+            f"φ, b of eq. (7) per mixture (method {frictionmethods.CAMPAIGN}) against the "
+            f"quasi-monodisperse φ = {pm(mono_law['phi'], mono_law['phi_err'])}, b = "
+            f"{pm(mono_law['b'], mono_law['b_err'])}: differences in combined σ (differs: "
+            f"either beyond 2σ)",
+            [f"{name(k)}: φ {pm(laws[k]['phi'], laws[k]['phi_err'])} ({z[0]:+.1f}σ), "
+             f"b {pm(laws[k]['b'], laws[k]['b_err'])} ({z[1]:+.1f}σ)" for k, z in zs.items()],
+            {k: max(abs(z[0]), abs(z[1])) > 2 for k, z in zs.items()})
+    else:
+        row("(viii) φ and b depend on the mixture", "needs the quasi-monodisperse law", [], {})
+    trend = claims.b_trend(list(laws.values()))
+    if trend is None:
+        rows.append(f"| (viii) b decreases for large D_r and S_r | plane b = c0 + c_Dr D_r + "
+                    f"c_Sr S_r through the mixtures' b | {len(laws)} mixture law(s): need 4 "
+                    f"over two D_r and two S_r | not measured |")
+    else:
+        (c_dr, e_dr), (c_sr, e_sr) = trend
+        signs = [c / e for c, e in trend]
+        verdict = ("confirmed" if all(z < -2 for z in signs) else
+                   "refuted" if any(z > 2 for z in signs) else
+                   "partly" if any(z < -2 for z in signs) else "not significant")
+        rows.append(f"| (viii) b decreases for large D_r and S_r | plane b = c0 + c_Dr D_r + "
+                    f"c_Sr S_r through the mixtures' b (weighted) | {len(laws)} mixtures: c_Dr = "
+                    f"{pm(c_dr, e_dr)}, c_Sr = {pm(c_sr, e_sr)} | {verdict} |")
     row("(ix) the segregated state does not depend on the initial configuration",
         "two starts of one mixture (none committed yet)", [], {})
     return "\n".join(["| claim | measure | per mixture | verdict |", "|---|---|---|---|"] + rows)
@@ -447,7 +474,7 @@ def blocks(dirs):
                  f"{max(sizes.values()) / 1e3:.0f} kB the largest" if sizes else "no result files")
     return {
         (STUDY, "mixtures"): mixtures_table(runs, fits),
-        (STUDY, "claims"): claims_table(steady),
+        (STUDY, "claims"): claims_table(steady, fits),
         (STUDY, "friction-methods"): methods_table(pts, fits, costs),
         (STUDY, "cost"): cost_table(files),
         (STUDY, "few-large"): halves_table(runs),

@@ -16,7 +16,8 @@ import numpy as np
 
 from . import rheology
 
-__all__ = ["PURE", "Layers", "layers", "weight_balance", "shear_ratio", "basal_shear"]
+__all__ = ["PURE", "Layers", "layers", "weight_balance", "shear_ratio", "basal_shear",
+           "law_difference", "b_trend"]
 
 #: share of the other species below which a bin counts as one species' layer
 PURE = 0.2
@@ -113,3 +114,35 @@ def basal_shear(pr, margin=5.0, base=3.0):
     if not central.any() or not low.any():
         return float("nan")
     return float(np.mean(gd[low]) / np.mean(gd[central]))
+
+
+def law_difference(fit, ref):
+    """(z_phi, z_b): how many combined standard errors a mixture's law (eq. 7) lies from the
+    reference law (the quasi-monodisperse one, eq. 2). ``fit``, ``ref``: mappings with phi,
+    phi_err, b, b_err (lib.friction.LineFit fields)."""
+    return tuple(float((fit[q] - ref[q]) / np.hypot(fit[q + "_err"], ref[q + "_err"]))
+                 for q in ("phi", "b"))
+
+
+def b_trend(fits):
+    """Claim (viii), second half: the weighted least-squares plane b = c0 + c_Dr D_r + c_Sr S_r
+    through the mixtures' b. ``fits``: [{Dr, Sr, b, b_err}] (at least 4 mixtures, spanning two
+    D_r and two S_r). Returns ((c_Dr, err), (c_Sr, err)), errors scaled by sqrt(chi2/dof)
+    when above 1, or None when the fits cannot determine the plane."""
+    if len(fits) < 4:
+        return None
+    dr = np.array([f["Dr"] for f in fits], float)
+    sr = np.array([f["Sr"] for f in fits], float)
+    if len(np.unique(dr)) < 2 or len(np.unique(sr)) < 2:
+        return None
+    b = np.array([f["b"] for f in fits], float)
+    w = 1.0 / np.array([f["b_err"] for f in fits], float) ** 2
+    a = np.column_stack([np.ones_like(dr), dr, sr])
+    cov = np.linalg.inv(a.T @ (w[:, None] * a))
+    coef = cov @ (a.T @ (w * b))
+    dof = len(b) - 3
+    if dof > 0:
+        chi2 = float(np.sum(w * (b - a @ coef) ** 2))
+        cov = cov * max(chi2 / dof, 1.0)
+    err = np.sqrt(np.diag(cov))
+    return (float(coef[1]), float(err[1])), (float(coef[2]), float(err[2]))

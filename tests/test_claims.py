@@ -49,3 +49,21 @@ def test_basal_shear_sees_a_sliding_layer():
     assert 1.0 < claims.basal_shear(pr) < 1.6
     vx = pr.vx + np.where(pr.y > 2, 3.0, 1.5 * pr.y)          # 3 sqrt(g d_s) gained in 2 d_s
     assert claims.basal_shear(dataclasses.replace(pr, vx=vx)) > 2
+
+
+def test_law_difference_in_combined_errors():
+    from lib import claims
+    z = claims.law_difference(dict(phi=0.29, phi_err=0.003, b=0.8, b_err=0.06),
+                              dict(phi=0.26, phi_err=0.004, b=1.1, b_err=0.08))
+    assert z == pytest.approx((6.0, -3.0))
+
+
+def test_b_trend_recovers_a_plane_and_refuses_too_few_mixtures():
+    from lib import claims
+    fits = [dict(Dr=dr, Sr=sr, b=1.2 - 0.05 * dr - 0.4 * sr, b_err=0.05)
+            for dr in (2, 4, 8) for sr in (0.25, 0.75)]
+    (c_dr, e_dr), (c_sr, e_sr) = claims.b_trend(fits)
+    assert c_dr == pytest.approx(-0.05) and c_sr == pytest.approx(-0.4)
+    assert 0 < e_dr < 0.05 and 0 < e_sr < 0.3
+    assert claims.b_trend(fits[:3]) is None
+    assert claims.b_trend([dict(f, Sr=0.5) for f in fits]) is None       # one S_r only

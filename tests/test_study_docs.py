@@ -76,3 +76,15 @@ def test_the_campaign_friction_method_is_the_one_the_committed_comparison_choose
     pts = friction_law.load_points(files, costs=costs)
     best, why = frictionmethods.choose(study_docs.method_rows(pts, friction_law.fit_groups(pts), costs))
     assert best in (None, frictionmethods.CAMPAIGN), why
+
+
+def test_claim_viii_from_the_campaign_method_laws():
+    law = lambda dr, sr, phi, b: dict(kind="c", Dr=dr, Sr=sr, phi=phi, phi_err=0.003, b=b,  # noqa: E731
+                                      b_err=0.05)
+    fits = [law(1.0, 0.0, 0.26, 1.1), law(2.0, 0.25, 0.261, 1.09), law(2.0, 0.75, 0.28, 0.9),
+            law(8.0, 0.25, 0.29, 0.8), law(8.0, 0.75, 0.30, 0.5), dict(law(4.0, 0.5, 0.5, 9.0), kind="a")]
+    text = study_docs.claims_table({}, fits)
+    viii = [ln for ln in text.splitlines() if ln.startswith("| (viii)")]
+    assert "partly: fails for Dr 2 Sr 0.25" in viii[0]        # the only law like the mono one
+    assert "Dr 4" not in viii[0]                              # not the campaign's method
+    assert viii[1].endswith("| confirmed |") and "4 mixtures" in viii[1]
