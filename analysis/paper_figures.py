@@ -54,10 +54,11 @@ def find_files(dirs):
 
 
 def steady_runs(files, theta, skipped=None):
-    """{mixture key: Run} of complete steady chute runs at ``theta``, one per mixture chosen
-    explicitly: the lowest seed (a campaign's own row; replicas with other seeds are compared
-    in docs/benchmark.md, not mixed into the figures), then the first file name. Mixtures whose
-    runs there are unusable go to ``skipped`` {key: reason} if given."""
+    """{mixture key: Run} of complete steady chute runs at ``theta`` (or, for a mixture that
+    stops there, at the lowest slope below the friction-law slopes where it flows), one per
+    mixture by lib.aggregate.profile_rank (the campaign's own row; replicas with other seeds
+    are compared in docs/benchmark.md, not mixed into the figures), then the first file name.
+    Mixtures whose runs there are unusable go to ``skipped`` {key: reason} if given."""
     found = {}
     for f in files:
         try:
@@ -69,7 +70,8 @@ def steady_runs(files, theta, skipped=None):
             BAD.append(f)
             continue
         a = run.attrs
-        if abs(a["theta"] - theta) > 1e-6:
+        rank = aggregate.profile_rank(a, theta, min(frictionmethods.SLOPES))
+        if rank is None:
             continue
         why = aggregate.why_unusable(a, run.profiles is not None)
         if why:
@@ -77,7 +79,7 @@ def steady_runs(files, theta, skipped=None):
             if skipped is not None:
                 skipped.setdefault(friction_law.mixture(a), why)
             continue
-        found.setdefault(friction_law.mixture(a), []).append((int(a["seed"]), f, run))
+        found.setdefault(friction_law.mixture(a), []).append((rank, f, run))
     out = {key: min(c, key=lambda x: (x[0], x[1]))[2] for key, c in found.items()}
     if skipped is not None:
         for key in out:
@@ -96,6 +98,19 @@ def _panels(runs):
     fig, axes = plt.subplots(len(drs), len(srs), figsize=(3.2 * len(srs), 3.4 * len(drs)),
                              squeeze=False, sharey=True)
     return fig, [(axes[drs.index(k[0])][srs.index(k[1])], k, runs[k]) for k in keys]
+
+
+def _panel_title(key, run, theta):
+    """'Dr=.., Sr=..', with the slope when the mixture's run is not at ``theta`` (a mixture
+    that stops there is shown at the lowest slope where it flows)."""
+    th = run.attrs["theta"]
+    return f"Dr={key[0]:g}, Sr={key[1]:g}" + ("" if abs(th - theta) < 1e-6 else f" (at {th:g} deg)")
+
+
+def comparable(keys, runs, theta):
+    """The mixtures of ``keys`` whose run is at ``theta``: only those can be compared with the
+    quasi-monodisperse layer at that slope (ratios, collapse)."""
+    return [k for k in keys if abs(runs[k].attrs["theta"] - theta) < 1e-6]
 
 
 def _finish(fig, panels, path, title):
@@ -184,7 +199,7 @@ def fig2b(runs, path, theta):
         top.plot(rheology.mean_diameter(pr.nu_s, pr.nu_l, key[0]), pr.y, color="0.6")
         top.set_xlim(0.5, key[0] + 0.5)
         top.set_xlabel(r"$\mathcal{D}$", color="0.5")
-        ax.set_title(f"Dr={key[0]:g}, Sr={key[1]:g}", fontsize=9)
+        ax.set_title(_panel_title(key, run, theta), fontsize=9)
         ax.set_xlabel(r"$V=v_x/\sqrt{gd_s}$")
     if panels:
         _finish(fig, panels, path, f"Fig. 2b: velocity profiles at theta={theta:g} deg "
@@ -208,7 +223,7 @@ def fig3a(runs, path, theta):
             ax.axhspan(pr.edges[:-1][central].min(), pr.edges[1:][central].max(),
                        color="tab:orange", alpha=0.1)
         ax.set_xlim(0, 0.6)
-        ax.set_title(f"Dr={key[0]:g}, Sr={key[1]:g}", fontsize=9)
+        ax.set_title(_panel_title(key, run, theta), fontsize=9)
         ax.set_xlabel("inertial number")
     if panels:
         panels[0][0].legend(fontsize=7)
@@ -220,7 +235,7 @@ def fig_collapse(runs, path, theta):
     """Ratios to the quasi-monodisperse I at equal pressure against D, every central bin of
     every mixture at ``theta``; lines: I_D collapses (ratio 1) and I collapses (I_D ratio D)."""
     mono = runs.get((1.0, 0.0))
-    keys = [k for k in runs if k != (1.0, 0.0)]
+    keys = comparable([k for k in runs if k != (1.0, 0.0)], runs, theta)
     if mono is None or not keys:
         return
     m = mono.profiles
@@ -293,7 +308,7 @@ def table(runs, fits, path, theta, skipped=None):
             fp = _Point(summary.of(run))
             idd = f"{fp.I_D:.3f} ± {fp.I_D_err:.3f}"
             ii = f"{fp.I:.3f} ± {fp.I_err:.3f}"
-            if mono is not None and key != (1.0, 0.0):
+            if mono is not None and key != (1.0, 0.0) and comparable([key], runs, theta):
                 c = rheology.collapse(run.profiles, key[0], mono.profiles)
                 c = dataclasses.replace(c, I_D_ratio_err=errors.honest_ratio_error(
                     c.I_D_ratio, c.I_D_ratio_err, "I_D", "I"), I_ratio_err=errors.honest_ratio_error(
@@ -311,7 +326,7 @@ def table(runs, fits, path, theta, skipped=None):
                 dd = f"{d[ok][0]:.2f} -> {d[ok][-1]:.2f}"
                 verdict.append("D rises" if d[ok][-1] > d[ok][0] + 0.5 * (key[0] - 1)
                                else "D does NOT rise from ~1 to ~Dr")
-            if fm is not None and key != (1.0, 0.0):
+            if fm is not None and key != (1.0, 0.0) and comparable([key], runs, theta):
                 z = (fp.I_D - fm.I) / np.hypot(fp.I_D_err, fm.I_err)
                 verdict.append(f"I_D {'agrees with' if abs(z) < 2 else 'DIFFERS from'} mono "
                                f"({z:+.1f} sigma)")

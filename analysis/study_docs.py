@@ -68,15 +68,12 @@ def _start(a):
 def mixtures_table(runs, fits):
     """Markdown: per mixture of the paper at THETA (and the quasi-monodisperse layer), the
     campaign's run (lowest seed): state, flow summary, fit and cost; missing ones say so."""
-    by_key = {}
-    for path, run in runs:      # at THETA, or the lowest slope where a mixture flows (not init)
-        a = run.attrs
-        if a.get("init") or not THETA - 1e-6 <= a["theta"] < min(frictionmethods.SLOPES) - 1e-6:
-            continue
-        key = friction_law.mixture(a)
-        old = by_key.get(key)
-        if old is None or (a["theta"], a["seed"]) < (old.attrs["theta"], old.attrs["seed"]):
-            by_key[key] = run
+    ranked = {}
+    for path, run in runs:          # the mixture's profile run: lib.aggregate.profile_rank
+        rank = aggregate.profile_rank(run.attrs, THETA, min(frictionmethods.SLOPES))
+        if rank is not None:
+            ranked.setdefault(friction_law.mixture(run.attrs), []).append((rank, path, run))
+    by_key = {k: min(c, key=lambda x: (x[0], x[1]))[2] for k, c in ranked.items()}
     fit_of = {(r["Dr"], r["Sr"]): r for r in fits if r["kind"] == frictionmethods.CAMPAIGN}
     lines = ["| Dr | Sr | start | state | steady from / end (t0) | ⟨I_𝒟⟩ | ⟨I⟩ | ⟨μ*⟩ | central 𝒟 "
              "| ν | H | surface v_x | basal slip | large grains' y | φ | b | cost (core-min) |",
@@ -143,7 +140,7 @@ def claims_table(by_key, fits=None):
         [f"{'mono' if k == (1.0, 0.0) else name(k)}: {pm(s['nu_bulk'], s['nu_bulk_err'])}"
          for k, s in nus.items()],
         {k: abs(s["nu_bulk"] - 0.8) < 0.03 for k, s in nus.items() if k != (1.0, 0.0)})
-    wb = {k: claims.weight_balance(r.profiles, THETA) for k, r in by_key.items()}
+    wb = {k: claims.weight_balance(r.profiles, r.attrs["theta"]) for k, r in by_key.items()}
     row("(iv) P and τ follow the weight (eq. 3)", "largest |P/P_weight − 1| over the central "
         "part; Στ/ΣP against tan θ",
         [f"{'mono' if k == (1.0, 0.0) else name(k)}: {v[0]:.3f}; {v[1]:.4f} vs {v[2]:.4f}"
@@ -165,7 +162,8 @@ def claims_table(by_key, fits=None):
          if k != (1.0, 0.0) and mono_bs})
     if mono is not None:
         col = {}
-        for k, r in bi.items():             # ratio errors through the error model (lib.errors)
+        for k in paper_figures.comparable(list(bi), bi, mono.attrs["theta"]):
+            r = bi[k]                       # ratio errors through the error model (lib.errors)
             c = rheology.collapse(r.profiles, k[0], mono.profiles)
             col[k] = dataclasses.replace(
                 c, I_D_ratio_err=errors.honest_ratio_error(c.I_D_ratio, c.I_D_ratio_err, "I_D", "I"),

@@ -12,7 +12,7 @@ import numpy as np
 
 from . import summary
 
-__all__ = ["COLUMNS", "summarise", "write_csv", "read_csv", "why_unusable"]
+__all__ = ["COLUMNS", "summarise", "write_csv", "read_csv", "why_unusable", "profile_rank"]
 
 PARAM_COLUMNS = ("Dr", "Sr", "theta", "H", "L", "kn", "dtFrac", "e", "mu", "seed", "detectSteady")
 
@@ -46,6 +46,23 @@ def why_unusable(attrs, has_profiles=True):
     if not has_profiles:
         return "no profiles"
     return ""
+
+
+def profile_rank(attrs, theta, below):
+    """The rule that picks a mixture's profile run (its row in the study's table and figures)
+    among its results: a sort key (lowest first), or None if the result cannot be it.
+
+    Candidates are runs from a deposit (not ``init=`` continuations) at ``theta`` or, for a
+    mixture that stops there, at a higher slope below ``below`` (deg; the friction-law slopes
+    start there): the lowest slope first, then the campaign's own start (the graded deposit
+    for a mixture, the random one for the quasi-monodisperse layer: campaigns/paper.table),
+    then the lowest seed (a campaign row; other seeds are its replicas).
+    """
+    th = float(attrs["theta"])
+    if attrs.get("init") or not theta - 1e-6 <= th < below - 1e-6:
+        return None
+    own_start = bool(attrs.get("graded")) == (float(attrs["Sr"]) > 0) and not attrs.get("layered")
+    return (round(th, 6), not own_start, int(attrs["seed"]))
 
 
 def summarise(run, name=""):
