@@ -291,6 +291,36 @@ def error_model_table(runs):
     return "\n".join(lines)
 
 
+def crossval_table(runs):
+    """Markdown: the error model tested out of sample. For each scene with replicas, the
+    floors are calibrated on the other scenes only (lib.replicas.calibrate) and applied to this
+    one; its replica scatter over the mean stated error is given before any floor, with the
+    floor in force (calibrated on every scene, in sample) and with the left-out floor."""
+    scenes = {}
+    for key, members in sorted(replicas.group((r.attrs, r) for _, r in runs).items(),
+                               key=lambda kv: str(kv[0])):
+        if len(members) >= 2:
+            a = members[0].attrs
+            name = ("mono" if a["Sr"] == 0 else f"Dr {a['Dr']:g} Sr {a['Sr']:g}") + f" {a['theta']:g}°"
+            raw = [summary.flow_summary(r, honest=False) for r in members]
+            scenes[name] = {q: (np.array([x[q] for x in raw]), np.array([x[q + "_err"] for x in raw]))
+                            for q in replicas.QUANTITIES}
+    if len(scenes) < 2:
+        return "Needs replicas of two scenes or more."
+    lines = ["| scene left out | quantity | ratio, no floor | floor in force | ratio | floor from "
+             "the other scenes | ratio out of sample |", "|---|---|---|---|---|---|---|"]
+    for name, own in scenes.items():
+        others = {q: [sc[q] for n, sc in scenes.items() if n != name] for q in replicas.QUANTITIES}
+        left_out = replicas.calibrate(others)
+        for q in ("I_D", "vx_mean", "y_large"):
+            x, e = own[q]
+            ratio = lambda f: replicas.scatter(x, np.hypot(e, f * np.abs(x))).ratio  # noqa: E731
+            f_in, f_out = errors.FLOOR.get(q, 0.0), left_out.get(q, 0.0)
+            lines.append(f"| {name} | {q} | {ratio(0.0):.2f} | {f_in:.2g} | {ratio(f_in):.2f} | "
+                         f"{f_out:.2g} | {ratio(f_out):.2f} |")
+    return "\n".join(lines)
+
+
 def replica_diagnostics(runs):
     """Markdown: per replica of each scene, its averaging window, the correlation widening,
     the blocking growth of <v_x>'s error, its basal slip and its bed's roughness (mean height
@@ -480,6 +510,7 @@ def blocks(dirs):
         (BENCHMARK, "replicas"): replica_table(runs),
         (BENCHMARK, "replica-diagnostics"): replica_diagnostics(runs),
         (BENCHMARK, "error-model"): error_model_table(runs),
+        (BENCHMARK, "error-model-crossval"): crossval_table(runs),
     }
 
 
