@@ -35,6 +35,8 @@ FIELDS = ("kind", "Dr", "Sr", "n", "phi", "phi_err", "b", "b_err", "cov", "chi2"
 #: the groups fitted, in this order: the methods of lib/frictionmethods.py, then other ramps
 KINDS = tuple(frictionmethods.METHODS) + ("ramp",)
 STEADY = "c"                    #: the kind of a steady run's point
+#: legend names of the kinds
+KIND_NAMES = {"c": "steady", "a": "slow ramp", "b": "ramp pair", "ramp": "ramp"}
 
 
 def mixture(attrs):
@@ -123,7 +125,7 @@ def plot(pts, rows, path):
                 continue
             x, xe, y, ye = (np.array([p[i] for p in sel], float) for i in (3, 4, 5, 6))
             ax.errorbar(x, y, xerr=xe, yerr=ye, fmt=marker, color=c,
-                        mfc="none" if mono else c, label=f"{label} ({kind})")
+                        mfc="none" if mono else c, label=f"{label} ({KIND_NAMES[kind]})")
         # one line per method: steady points (time-averaged) and ramp windows differ in their
         # errors and a ramp lags behind its slope, so their fits are shown apart
         xs = np.linspace(0, max(p[3] for p in pts) * 1.1, 10)
@@ -131,7 +133,7 @@ def plot(pts, rows, path):
             fit = [r for r in rows if (r["Dr"], r["Sr"]) == key and r["kind"] == kind]
             if fit:
                 ax.plot(xs, fit[0]["phi"] + fit[0]["b"] * xs, style, color=c, lw=0.8,
-                        label=f"{label} fit ({kind}): phi={fit[0]['phi']:.3f}, b={fit[0]['b']:.2f}")
+                        label=f"{label} fit ({KIND_NAMES[kind]}): phi={fit[0]['phi']:.3f}, b={fit[0]['b']:.2f}")
     ax.set_xlabel(r"$\langle I_\mathcal{D}\rangle$ (eq. 6)")
     ax.set_ylabel(r"$\langle\mu^*\rangle=\langle\tau/P\rangle$")
     ax.set_xlim(left=0)
