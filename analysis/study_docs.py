@@ -110,9 +110,34 @@ def mixtures_table(runs, fits):
     return "\n".join(lines)
 
 
-def claims_table(by_key, fits=None):
+def two_starts(runs):
+    """{(mixture key, other start): (z of <I_D>, of central D, of y_large)}: every steady run
+    at THETA from another deposit than the campaign's (lib.aggregate.profile_rank's own start)
+    against the campaign's run of the same mixture and seed, in combined honest errors."""
+    own, other = {}, []
+    for _, run in runs:
+        a = run.attrs
+        if (a["Sr"] == 0 or a.get("init") or abs(a["theta"] - THETA) > 1e-6
+                or aggregate.why_unusable(a, run.profiles is not None)):
+            continue
+        key = (friction_law.mixture(a), int(a["seed"]))
+        if aggregate.profile_rank(a, THETA, min(frictionmethods.SLOPES))[1]:
+            other.append((key, _start(a), run))
+        else:
+            own[key] = run
+    out = {}
+    for key, start, run in other:
+        if key in own:
+            s1, s2 = summary.of(run), summary.of(own[key])
+            out[(key[0], start)] = tuple((s1[q] - s2[q]) / math.hypot(s1[q + "_err"], s2[q + "_err"])
+                                         for q in ("I_D", "D_central", "y_large"))
+    return out
+
+
+def claims_table(by_key, fits=None, all_runs=None):
     """Markdown: the paper's claims (section 4), each with its measure per mixture; ``fits``:
-    the friction-law fits (analysis/friction_law.fit_groups) for claim (viii)."""
+    the friction-law fits (analysis/friction_law.fit_groups) for claim (viii), ``all_runs``
+    [(path, Run)] for claim (ix) (other starts)."""
     mono = by_key.get((1.0, 0.0))
     bi = {k: r for k, r in sorted(by_key.items()) if k != (1.0, 0.0)}
     name = lambda k: f"Dr {k[0]:g} Sr {k[1]:g}"  # noqa: E731
@@ -205,8 +230,13 @@ def claims_table(by_key, fits=None):
         rows.append(f"| (viii) b decreases for large D_r and S_r | plane b = c0 + c_Dr D_r + "
                     f"c_Sr S_r through the mixtures' b (weighted) | {len(laws)} mixtures: c_Dr = "
                     f"{pm(c_dr, e_dr)}, c_Sr = {pm(c_sr, e_sr)} | {verdict} |")
+    starts = two_starts(all_runs or [])
     row("(ix) the segregated state does not depend on the initial configuration",
-        "two starts of one mixture (none committed yet)", [], {})
+        "each other start of a mixture (same seed, θ = 17°) against the campaign's graded "
+        "start: differences in combined honest σ of ⟨I_𝒟⟩, central 𝒟, the large grains' y "
+        "(the same state: all within 2σ)",
+        [f"{name(k)} {st}: " + ", ".join(f"{z:+.1f}σ" for z in zs) for (k, st), zs in starts.items()],
+        {k: bool(np.nanmax(np.abs(zs)) < 2) for (k, st), zs in starts.items()})
     return "\n".join(["| claim | measure | per mixture | verdict |", "|---|---|---|---|"] + rows)
 
 
@@ -502,7 +532,7 @@ def blocks(dirs):
                  f"{max(sizes.values()) / 1e3:.0f} kB the largest" if sizes else "no result files")
     return {
         (STUDY, "mixtures"): mixtures_table(runs, fits),
-        (STUDY, "claims"): claims_table(steady, fits),
+        (STUDY, "claims"): claims_table(steady, fits, runs),
         (STUDY, "friction-methods"): methods_table(pts, fits, costs),
         (STUDY, "cost"): cost_table(files),
         (STUDY, "few-large"): halves_table(runs),

@@ -56,6 +56,15 @@ def test_tables_from_synthetic_results_of_two_seeds(tmp_path):
     assert "| Dr 4 Sr 0.5 17° | I_D | 2 |" in rep and "| mono 17° | vx_mean | 2 |" in rep
     diag = gen[(study_docs.BENCHMARK, "replica-diagnostics")]
     assert "| Dr 4 Sr 0.5 17° | 2 |" in diag
+    # a random start of the mixture (seed 1): claim (ix) compares it with the graded one, and
+    # it is neither the mixture's row nor one of its replicas
+    run, _ = bagnold_run(17, sr=0.5, dr=4.0, seed=1)
+    run.attrs.update(seed=1, graded=0, wall_time=60.0, t_reached=900.0, t_steady=300.0)
+    h5schema.write_run(tmp_path / "r-random.h5", run)
+    gen = study_docs.blocks([str(tmp_path)])
+    ix = [ln for ln in gen[(study_docs.STUDY, "claims")].splitlines() if ln.startswith("| (ix)")][0]
+    assert "Dr 4 Sr 0.5 random: +0.0σ, +0.0σ" in ix and ix.endswith("| confirmed |")
+    assert "| 4 | 0.5 | graded | steady | 300 / 900 |" in gen[(study_docs.STUDY, "mixtures")]
 
 
 def test_the_error_model_in_force_is_the_one_the_committed_replicas_give():
