@@ -10,10 +10,12 @@ from tests.conftest import ROOT
 
 
 def repository_tables():
-    """Paths of every *.table under ROOT, outside hidden folders and runs/ (results, job lists)."""
+    """Paths of every *.table under ROOT, outside hidden folders, runs/ and campaigns/results/
+    (results and the job lists campaigns/run writes beside them)."""
     found = []
     for folder, subdirs, files in os.walk(ROOT):
-        subdirs[:] = sorted(d for d in subdirs if not d.startswith(".") and d != "runs")
+        subdirs[:] = sorted(d for d in subdirs if not d.startswith(".") and d != "runs"
+                            and os.path.join(folder, d) != os.path.join(ROOT, "campaigns", "results"))
         found += [os.path.join(folder, f) for f in sorted(files) if f.endswith(".table")]
     return found
 
