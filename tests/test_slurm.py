@@ -226,6 +226,17 @@ def test_estimate_prints_critical_path_and_slurm_settings():
     assert re.search(r"--time \d-\d\d:\d\d:00 .*--array-limit \d+", res.stdout)
 
 
+def test_estimate_adds_each_mixture_law_after_its_run(tmp_path):
+    table = tmp_path / "t.table"
+    table.write_text("Dr Sr theta graded\n4 0.75 17 1\n2 0.75 18 1\n3 0.5 20 1\n")
+    res = subprocess.run(["/usr/bin/python3", os.path.join(ROOT, "campaigns", "estimate"),
+                          str(table), "--laws", "--cores", "1"], capture_output=True, text=True,
+                         cwd=ROOT, timeout=120)
+    assert res.returncode == 0, res.stderr
+    assert "3 jobs + 4 after their runs" in res.stdout          # not the 20 deg row
+    assert res.stdout.count("law run at 21 deg") == 2
+
+
 # --- on a real one-node SLURM -------------------------------------------------------------
 
 @pytest.fixture(scope="session")
