@@ -163,22 +163,24 @@ def fit(pts):
 
 
 def marginal_cost(method, spent):
-    """Core-seconds a method adds to a mixture's profile run.
+    """(wall, work) in core-seconds that a method adds to a mixture's profile run.
 
-    ``spent`` is {kind: [(slope or ramp start in deg, wall time in s), ...]} of the mixture's
-    results (analysis/friction_law.load_points' ``costs``). Method c: its steady runs other
-    than those at the mixture's lowest slope (its profile run and replicas, which every method
+    ``spent`` is {kind: [(slope or ramp start in deg, wall time in s, work in s), ...]} of the
+    mixture's results (analysis/friction_law.load_points' ``costs``; work: particle-steps at
+    the unloaded rate, independent of the machine's load). Method c: its steady runs other than
+    those at the mixture's lowest slope (its profile run and replicas, which every method
     starts from); a and b: their ramps, b also its down leg's start, the steady run at
     THETA_TOP (shared with c when both are measured).
     """
     steady = spent.get("c", [])
-    start = min((th for th, _ in steady), default=THETA0)
+    start = min((e[0] for e in steady), default=THETA0)
     if method == "c":
-        return sum(w for th, w in steady if th > start + 1e-6)
-    total = sum(w for _, w in spent.get(method, []))
-    if method == "b":
-        total += sum(w for th, w in steady if math.isclose(th, THETA_TOP, abs_tol=1e-6))
-    return total
+        mine = [e for e in steady if e[0] > start + 1e-6]
+    else:
+        mine = list(spent.get(method, []))
+        if method == "b":
+            mine += [e for e in steady if math.isclose(e[0], THETA_TOP, abs_tol=1e-6)]
+    return (float(sum(e[1] for e in mine)), float(sum(e[2] for e in mine)))
 
 
 def choose(rows):
@@ -186,7 +188,8 @@ def choose(rows):
     on every mixture where all three were measured, or (None, reason).
 
     ``rows``: [{key, method, phi_err, b_err, cost, z_phi, z_b}] with z the differences from
-    method a in combined standard errors (0 for a itself) and cost its marginal core-seconds.
+    method a in combined standard errors (0 for a itself) and cost its marginal work in
+    core-seconds (marginal_cost's second value).
     """
     by_key = {}
     for r in rows:

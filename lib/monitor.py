@@ -41,15 +41,24 @@ def health_problem(snap: Snapshot, bed_y, y_top_max, overlap_max):
 
     bed_y : y of the bed disks' centres; a grain centre below it has passed through the bed.
     y_top_max : highest allowed grain top (below the periodic image of the bed), d_s.
-    overlap_max : largest tolerated overlap, d_s (beyond it the step is too large for kn).
+    overlap_max : largest tolerated overlap, d_s (beyond it the step is too large for kn), of a
+        contact between small grains; a contact between two larger bodies tolerates it times
+        the smaller diameter d_min of the pair (snap.c_dmin, d_s): at the same kn and step,
+        its contact lasts d_min times longer (t_c ~ sqrt(m / kn), m ~ d^2) and reaches d_min
+        times the overlap at the same impact speed (v sqrt(m / kn)), equally well resolved.
     """
     for name in ("pos", "vel", "omega", "c_force"):
         a = getattr(snap, name)
         if not np.all(np.isfinite(a)):
             return f"non-finite {name} at t={snap.t:.4g} (numerical blow-up: lower dtFrac or raise kn)"
-    if len(snap.c_overlap) and snap.c_overlap.max() > overlap_max:
-        return (f"overlap {snap.c_overlap.max():.3g} d_s > overlapMax={overlap_max:g} at t={snap.t:.4g} "
-                f"(contacts too soft or dt too large)")
+    if len(snap.c_overlap):
+        scale = np.ones_like(snap.c_overlap) if snap.c_dmin is None else np.maximum(snap.c_dmin, 1.0)
+        worst = int(np.argmax(snap.c_overlap / scale))
+        if snap.c_overlap[worst] > overlap_max * scale[worst]:
+            pair = "" if scale[worst] == 1.0 else f" between bodies of d >= {scale[worst]:.3g}"
+            return (f"overlap {snap.c_overlap[worst]:.3g} d_s{pair} > overlapMax={overlap_max:g}"
+                    f"{'' if scale[worst] == 1.0 else f' x {scale[worst]:.3g}'} at t={snap.t:.4g} "
+                    f"(contacts too soft or dt too large)")
     low = snap.pos[:, 1].min()
     if low < bed_y:
         return f"a grain passed below the bed (y={low:.3g} < {bed_y:g}) at t={snap.t:.4g}"

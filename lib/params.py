@@ -125,7 +125,8 @@ SPEC: tuple[Param, ...] = (
     Param("verletDist", 0.1, "d_s", 0.0, 2.0, "collider sweep distance (bounding-box enlargement)"),
     Param("overlapWarn", 1e-3, "d_s", 0.0, 1.0, "warn when the mean overlap while averaging exceeds this (paper's rigid limit: deformation < 1e-3)",
           lo_open=True),
-    Param("overlapMax", 0.05, "d_s", 0.0, 1.0, "stop the run as numerically broken beyond this overlap",
+    Param("overlapMax", 0.05, "d_s", 0.0, 1.0, "stop the run as numerically broken beyond this overlap "
+          "(of a contact between small grains; times the smaller diameter of a pair of larger bodies)",
           lo_open=True),
     # --- bookkeeping
     Param("out", "", "path", None, None, "HDF5 result path (default runs/chute-<tags>.h5)", kind=str),

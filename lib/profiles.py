@@ -42,6 +42,7 @@ class Snapshot:
     c_branch (M, 2): branch vector from body 1 to body 2 (periodic shift included), d_s
     c_force (M, 2): force on body 1 from body 2, rho g d_s^2
     c_overlap (M,): overlap, d_s
+    c_dmin (M,) or None: the smaller diameter of the two bodies of each contact, d_s
     """
 
     t: float
@@ -56,6 +57,7 @@ class Snapshot:
     c_branch: np.ndarray
     c_force: np.ndarray
     c_overlap: np.ndarray
+    c_dmin: np.ndarray | None = None
 
 
 @dataclasses.dataclass(frozen=True)

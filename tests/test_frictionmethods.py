@@ -80,12 +80,12 @@ def test_points_and_fit_recover_a_law():
 
 
 def test_marginal_cost_leaves_out_the_common_start():
-    spent = {"c": [(17.0, 600.0), (17.0, 900.0), (19.0, 300.0), (21.0, 400.0)],
-             "a": [(17.0, 1200.0)], "b": [(17.0, 200.0), (21.0, 250.0)]}
-    assert fm.marginal_cost("c", spent) == 700.0
-    assert fm.marginal_cost("a", spent) == 1200.0
-    assert fm.marginal_cost("b", spent) == 200.0 + 250.0 + 400.0     # and its 21 deg start
-    assert fm.marginal_cost("c", {"c": [(18.0, 5.0), (19.0, 7.0)]}) == 7.0   # starts at 18
+    spent = {"c": [(17.0, 600.0, 60.0), (17.0, 900.0, 90.0), (19.0, 300.0, 30.0), (21.0, 400.0, 40.0)],
+             "a": [(17.0, 1200.0, 120.0)], "b": [(17.0, 200.0, 20.0), (21.0, 250.0, 25.0)]}
+    assert fm.marginal_cost("c", spent) == (700.0, 70.0)
+    assert fm.marginal_cost("a", spent) == (1200.0, 120.0)
+    assert fm.marginal_cost("b", spent) == (850.0, 85.0)          # and its 21 deg start
+    assert fm.marginal_cost("c", {"c": [(18.0, 5.0, 1.0), (19.0, 7.0, 2.0)]}) == (7.0, 2.0)
 
 
 def row(key, method, cost, phi_err=0.002, b_err=0.03, z=0.0):

@@ -22,6 +22,21 @@ def test_health_flags_each_problem():
     assert "overlap" in monitor.health_problem(deep, -0.5, 100.0, 0.05)
 
 
+def test_overlap_limit_scales_with_the_smaller_body_of_a_large_pair():
+    """A contact of two D_r = 8 grains tolerates 8 times the overlap of two small ones (the
+    Dr 8 Sr 3/4 flow at 21 deg: 0.053 d_s between large grains, refused by the absolute limit);
+    a small grain against a large one keeps the small grains' limit."""
+    pos, r = lattice()
+    base = snapshot(pos, np.zeros_like(pos), r, contacts=[((0, 0), (0, 1), (0, -1))])
+    with_pair = lambda ov, dmin: base.__class__(  # noqa: E731
+        **{**base.__dict__, "c_overlap": np.array([ov]), "c_dmin": np.array([dmin])})
+    assert monitor.health_problem(with_pair(0.053, 8.0), -0.5, 100.0, 0.05) is None
+    msg = monitor.health_problem(with_pair(0.41, 8.0), -0.5, 100.0, 0.05)
+    assert "between bodies of d >= 8" in msg and "x 8" in msg
+    assert "overlap 0.053 d_s >" in monitor.health_problem(with_pair(0.053, 1.0), -0.5, 100.0, 0.05)
+    assert "overlap" in monitor.health_problem(with_pair(0.053, 0.8), -0.5, 100.0, 0.05)
+
+
 def test_frame_scalars():
     pos, r = lattice(n_x=4, n_y=2)
     vel = np.tile([3.0, 0.0], (len(pos), 1))

@@ -48,12 +48,13 @@ def read_state(ids, large):
         radius[k] = b.shape.radius
         mass[k] = s.mass
     size = O.cell.size
-    c_pos1, c_branch, c_force, c_overlap = [], [], [], []
+    c_pos1, c_branch, c_force, c_overlap, c_dmin = [], [], [], [], []
     for inter in O.interactions:
         if not inter.isReal:
             continue
-        p1 = O.bodies[inter.id1].state.pos
-        p2 = O.bodies[inter.id2].state.pos
+        b1, b2 = O.bodies[inter.id1], O.bodies[inter.id2]
+        p1, p2 = b1.state.pos, b2.state.pos
+        c_dmin.append(2.0 * min(b1.shape.radius, b2.shape.radius))
         cd = inter.cellDist
         f = inter.phys.normalForce + inter.phys.shearForce
         c_pos1.append((p1[0], p1[1]))
@@ -65,7 +66,8 @@ def read_state(ids, large):
         t=O.time, length=float(size[0]), pos=pos, vel=vel, omega=omega, radius=radius,
         mass=mass, large=large,
         c_pos1=np.array(c_pos1).reshape(m, 2), c_branch=np.array(c_branch).reshape(m, 2),
-        c_force=np.array(c_force).reshape(m, 2), c_overlap=np.array(c_overlap).reshape(m))
+        c_force=np.array(c_force).reshape(m, 2), c_overlap=np.array(c_overlap).reshape(m),
+        c_dmin=np.array(c_dmin).reshape(m))
 
 
 def save_scene(path):
