@@ -29,7 +29,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from lib import aggregate, friction, frictionmethods, inputs, summary  # noqa: E402
+from lib import aggregate, batch, friction, frictionmethods, inputs, params, summary  # noqa: E402
 
 FIELDS = ("kind", "Dr", "Sr", "n", "phi", "phi_err", "b", "b_err", "cov", "chi2", "dof")
 #: the groups fitted, in this order: the methods of lib/frictionmethods.py, then other ramps
@@ -48,7 +48,9 @@ def load_points(paths, bad=None, costs=None):
     """[(key, kind, theta, I_D, I_D_err, mu, mu_err)] from run and ramp files (kind: the
     method, KINDS); skipped runs and unreadable files are reported on stderr with the reason,
     the latter also appended to the list ``bad`` if given. ``costs``, a dict if given, gets
-    {(key, kind): [(theta, wall time in s), ...]} of the results used."""
+    {(key, kind): [(theta, wall time in s, work in s), ...]} of the results used, the work
+    being the particle-steps it took at the unloaded rate of one core (lib.batch.job_cost,
+    ramp_cost): a cost that does not depend on how loaded the machine was."""
     pts, bad = [], ([] if bad is None else bad)
     for path in paths:
         try:
@@ -64,7 +66,9 @@ def load_points(paths, bad=None, costs=None):
                                 ramp["I_D_err"][k], ramp["mu_star"][k], ramp["mu_star_err"][k]))
                 if costs is not None:
                     costs.setdefault((mixture(attrs), kind), []).append(
-                        (float(attrs["theta"]), float(attrs.get("wall_time", np.nan))))
+                        (float(attrs["theta"]), float(attrs.get("wall_time", np.nan)),
+                         batch.ramp_cost(_params(attrs), attrs["ramp_rate"],
+                                         attrs["ramp_thetaEnd"])))
                 continue
             run = inputs.read_run(path)
         except inputs.BadInput as err:
@@ -81,8 +85,14 @@ def load_points(paths, bad=None, costs=None):
                     fs["mu_star_err"]))
         if costs is not None:
             costs.setdefault((mixture(a), STEADY), []).append(
-                (float(a["theta"]), float(a.get("wall_time", np.nan))))
+                (float(a["theta"]), float(a.get("wall_time", np.nan)),
+                 batch.job_cost(dict(_params(a), tEnd=a["t_reached"]))[2]))
     return pts
+
+
+def _params(attrs):
+    """The chute parameters stored in a result's attributes (defaults where one is missing)."""
+    return {p.name: attrs.get(p.name, p.default) for p in params.SPEC}
 
 
 def fittable(sel):

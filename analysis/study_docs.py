@@ -23,7 +23,7 @@ import tempfile
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from analysis import friction_law, paper_figures  # noqa: E402
+from analysis import friction_law, paper_figures, ramp_vs_steady  # noqa: E402
 import numpy as np  # noqa: E402
 
 from lib import aggregate, claims, errors, frictionmethods, h5schema, replicas, results, rheology, stats, summary  # noqa: E402
@@ -466,10 +466,37 @@ def cost_table(files):
     return "\n".join(lines)
 
 
-def method_rows(pts, fits, costs):
-    """[{key, method, fit, cost, z_phi, z_b}] for every mixture with a ramp method fitted: its
-    fits by each method (lib/frictionmethods.py), the marginal cost in core-seconds, and the
-    differences from the slow ramp (method a) in combined standard errors."""
+def steadiness_of_ramps(files):
+    """{(mixture key, method): largest |z| of the method's ramp windows against the steady runs
+    of the mixture at the methods' slopes} (analysis/ramp_vs_steady.compare, of <I_D> and
+    <mu*>); NaN where no steady run lies inside a ramp's range."""
+    ramps, steady = {}, {}
+    for f in files:
+        kind = results.kind_of(f)
+        if kind == "ramp":
+            a = h5schema.read_ramp(f)[0]
+            method = frictionmethods.method_of("ramp", a)
+            if method:
+                ramps.setdefault((friction_law.mixture(a), method), []).append(f)
+        elif kind == "run":
+            a = h5schema.read_run(f).attrs
+            if any(abs(a["theta"] - th) < 1e-6 for th in (frictionmethods.THETA0,) + frictionmethods.SLOPES):
+                steady.setdefault(friction_law.mixture(a), []).append(f)
+    out = {}
+    for (key, method), paths in ramps.items():
+        zs = [abs(r[q]) for p in paths for r in ramp_vs_steady.compare(p, steady.get(key, []))[1]
+              for q in ("z_I_D", "z_mu_star")]
+        out[(key, method)] = max(zs) if zs else math.nan
+    return out
+
+
+def method_rows(pts, fits, costs, z_steady=None):
+    """[{key, method, fit, cost, wall, z_phi, z_b, z_steady}] for every mixture with a ramp
+    method fitted: its fits by each method (lib/frictionmethods.py), the marginal cost in
+    core-seconds (work at the unloaded rate, and wall time), the differences from the slow
+    ramp (method a) in combined standard errors, and ``z_steady`` {(key, method): largest |z|
+    of a ramp method's windows against the steady runs} (0 for method c, the reference)."""
+    z_steady = z_steady or {}
     fit_of = {((r["Dr"], r["Sr"]), r["kind"]): r for r in fits}
     keys = sorted({k for k, m in fit_of if m in ("a", "b")})
     rows = []
@@ -483,21 +510,24 @@ def method_rows(pts, fits, costs):
             z = {q: ((f[q] - ref[q]) / math.hypot(f[q + "_err"], ref[q + "_err"])
                      if ref is not None and method != "a" else (0.0 if method == "a" else math.nan))
                  for q in ("phi", "b")}
+            wall, work = frictionmethods.marginal_cost(method, spent)
             rows.append(dict(key=key, method=method, fit=f, phi_err=f["phi_err"],
-                             b_err=f["b_err"], cost=frictionmethods.marginal_cost(method, spent),
+                             b_err=f["b_err"], cost=work, wall=wall,
                              z_phi=z["phi"], z_b=z["b"],
+                             z_steady=0.0 if method == "c" else z_steady.get((key, method), math.nan),
                              slopes=sorted({round(p[2], 1) for p in pts
                                             if p[0] == key and p[1] == method})))
     return rows
 
 
-def methods_table(pts, fits, costs):
+def methods_table(pts, fits, costs, z_steady):
     """Markdown: the friction-law methods compared (issue 11, section 2) and the choice."""
-    rows = method_rows(pts, fits, costs)
+    rows = method_rows(pts, fits, costs, z_steady)
     if not rows:
         return "No mixture has a ramp-measured law yet: the comparison is not measured."
-    lines = ["| mixture | method | points | slopes (deg) | cost (core-min) | φ | b | χ²/dof "
-             "| φ − φ_a (σ) | b − b_a (σ) |", "|" + "---|" * 10]
+    lines = ["| mixture | method | points | slopes (deg) | cost (core-min): work, wall | φ | b "
+             "| χ²/dof | φ − φ_a (σ) | b − b_a (σ) | ramp windows against the steady runs: largest abs(z) |",
+             "|" + "---|" * 11]
     for r in rows:
         f, key = r["fit"], r["key"]
         name = "mono" if key == (1.0, 0.0) else f"Dr {key[0]:g} Sr {key[1]:g}"
@@ -506,9 +536,11 @@ def methods_table(pts, fits, costs):
         chi = f"{f['chi2'] / f['dof']:.2f}" if f["dof"] > 0 else "–"
         zs = ["–" if not math.isfinite(r[q]) else ("ref." if r["method"] == "a" else f"{r[q]:+.1f}")
               for q in ("z_phi", "z_b")]
+        quasi = "ref." if r["method"] == "c" else f"{r['z_steady']:.1f}"
         lines.append(f"| {name} | {r['method']}: {frictionmethods.METHODS[r['method']]} | "
-                     f"{f['n']} | {span} | {r['cost'] / 60:.0f} | {pm(f['phi'], f['phi_err'])} | "
-                     f"{pm(f['b'], f['b_err'])} | {chi} | {zs[0]} | {zs[1]} |")
+                     f"{f['n']} | {span} | {r['cost'] / 60:.0f}, {r['wall'] / 60:.0f} | "
+                     f"{pm(f['phi'], f['phi_err'])} | "
+                     f"{pm(f['b'], f['b_err'])} | {chi} | {zs[0]} | {zs[1]} | {quasi} |")
     best, why = frictionmethods.choose(rows)
     lines += ["", f"Targets: φ to ±{frictionmethods.TARGET['phi_err']:g} and b to "
               f"±{frictionmethods.TARGET['b_err']:g} (one standard error). Choice: "
@@ -533,7 +565,7 @@ def blocks(dirs):
     return {
         (STUDY, "mixtures"): mixtures_table(runs, fits),
         (STUDY, "claims"): claims_table(steady, fits, runs),
-        (STUDY, "friction-methods"): methods_table(pts, fits, costs),
+        (STUDY, "friction-methods"): methods_table(pts, fits, costs, steadiness_of_ramps(files)),
         (STUDY, "cost"): cost_table(files),
         (STUDY, "few-large"): halves_table(runs),
         (STUDY, "data"): f"`{os.path.relpath(dirs[0], ROOT)}`: {size_text}.",

@@ -184,12 +184,17 @@ def marginal_cost(method, spent):
 
 
 def choose(rows):
-    """(method, reason): the cheapest method that meets TARGET and agrees with the slow ramp
-    on every mixture where all three were measured, or (None, reason).
+    """(method, reason): the cheapest method that meets TARGET on every mixture where all
+    three were measured, a ramp method only where its windows are quasi-steady, or (None,
+    reason).
 
-    ``rows``: [{key, method, phi_err, b_err, cost, z_phi, z_b}] with z the differences from
-    method a in combined standard errors (0 for a itself) and cost its marginal work in
-    core-seconds (marginal_cost's second value).
+    ``rows``: [{key, method, phi_err, b_err, cost, z_steady}]: cost its marginal work in
+    core-seconds (marginal_cost's second value), z_steady the largest |z| of its windows
+    against the steady runs of the mixture at their slopes (analysis/ramp_vs_steady.py;
+    method c is the steady reference). Quasi-steady: z_steady <= 2. The linear laws of the
+    methods are not compared by their phi and b: where mu*(I_D) is curved over the range, a
+    straight line's phi and b depend on where its points lie (a ramp's spread evenly in theta,
+    method c's at its slopes), while pointwise the methods measure the same law.
     """
     by_key = {}
     for r in rows:
@@ -201,13 +206,13 @@ def choose(rows):
     for method in METHODS:
         rs = [m[method] for m in full.values()]
         if all(r["phi_err"] <= TARGET["phi_err"] and r["b_err"] <= TARGET["b_err"]
-               and abs(r["z_phi"]) <= 2 and abs(r["z_b"]) <= 2 for r in rs):
+               and (method == "c" or r["z_steady"] <= 2) for r in rs):
             ok.append(method)
         total[method] = sum(r["cost"] for r in rs)
     if not ok:
         return None, (f"no method meets phi +- {TARGET['phi_err']:g}, b +- {TARGET['b_err']:g} "
-                      f"and agrees with the slow ramp on all of {len(full)} mixture(s)")
+                      f"(a ramp also quasi-steady) on all of {len(full)} mixture(s)")
     best = min(ok, key=lambda m: total[m])
-    return best, (f"cheapest of the methods within phi +- {TARGET['phi_err']:g}, "
-                  f"b +- {TARGET['b_err']:g} and 2 sigma of the slow ramp on {len(full)} "
-                  f"mixture(s): {', '.join(sorted(ok))}")
+    return best, (f"cheapest of the methods within phi +- {TARGET['phi_err']:g} and "
+                  f"b +- {TARGET['b_err']:g}, ramps quasi-steady against the steady runs, on "
+                  f"{len(full)} mixture(s): {', '.join(sorted(ok))}")

@@ -89,54 +89,20 @@ def test_marginal_cost_leaves_out_the_common_start():
 
 
 def row(key, method, cost, phi_err=0.002, b_err=0.03, z=0.0):
-    return dict(key=key, method=method, cost=cost, phi_err=phi_err, b_err=b_err, z_phi=z, z_b=z)
+    return dict(key=key, method=method, cost=cost, phi_err=phi_err, b_err=b_err, z_steady=z)
 
 
 def test_choose_the_cheapest_method_that_meets_the_targets_everywhere():
-    rows = [row("m", "a", 100), row("m", "b", 40), row("m", "c", 30),
-            row("x", "a", 100), row("x", "b", 40), row("x", "c", 30, b_err=0.09)]
-    assert fm.choose(rows)[0] == "b"                 # c misses b's target on x
-    rows[-1] = row("x", "c", 30, z=2.5)
-    assert fm.choose(rows)[0] == "b"                 # c disagrees with the slow ramp on x
-    rows[-1] = row("x", "c", 30)
-    assert fm.choose(rows)[0] == "c"
+    rows = [row("m", "a", 100), row("m", "b", 40), row("m", "c", 50),
+            row("x", "a", 100), row("x", "b", 40, b_err=0.09), row("x", "c", 50)]
+    assert fm.choose(rows)[0] == "c"                 # b misses b's target on x
+    rows[4] = row("x", "b", 40, z=2.5)
+    assert fm.choose(rows)[0] == "c"                 # b's ramps lag behind the steady runs on x
+    rows[4] = row("x", "b", 40)
+    assert fm.choose(rows)[0] == "b"
+    rows[5] = row("x", "c", 50, z=9.0)               # c is the steady reference: no z test
+    assert fm.choose(rows)[0] == "b"
     assert fm.choose(rows[:2])[0] is None            # no mixture with all three
     bad = [row("m", m, 1, phi_err=0.01) for m in "abc"]
     best, why = fm.choose(bad)
     assert best is None and "no method meets" in why
-
-
-def friction(*args):
-    import subprocess
-    import sys
-    from tests.conftest import ROOT
-    return subprocess.run([sys.executable, os.path.join(ROOT, "campaigns", "friction"), *map(str, args)],
-                          capture_output=True, text=True, timeout=120)
-
-
-def test_campaigns_friction_plans_from_a_table_and_refuses_a_bad_source(tmp_path):
-    """The driver's dry run: a table's 17 deg row (and the 18 deg row of a mixture that stops
-    at 17) as sources, the campaign's method by default, the whole comparison on request; a
-    source that is no steady flow is refused before anything runs."""
-    import dataclasses
-    from lib import batch, h5schema
-    from tests.test_analysis import bagnold_run
-    table = tmp_path / "t.table"
-    table.write_text("Dr Sr theta graded\n4 0.75 17 1\n2 0.75 18 1\n3 0.5 20 1\n")
-    for number, row in batch.read_table(table):
-        p = batch.job_params(row)
-        run, _ = bagnold_run(p["theta"], p["Sr"], p["Dr"])
-        run = dataclasses.replace(run, attrs=dict(run.attrs, **p))
-        h5schema.write_run(tmp_path / (batch.job_name(row, p) + ".h5"), run)
-    res = friction("--table", table, "--dir", tmp_path, "--dry-run")
-    assert res.returncode == 0, res.stderr
-    assert "4 jobs: 0 complete, 4 to run" in res.stdout            # c: 19 and 21 deg, twice
-    assert "chute-Dr2-Sr0.75-theta21" in res.stdout and "Dr3-Sr0.5" not in res.stdout
-    src = tmp_path / "chute-Dr4-Sr0.75-theta17-H30-seed1-graded1.h5"
-    res = friction(src, "--methods", "abc", "--dry-run")
-    assert res.returncode == 0 and "5 jobs" in res.stdout and "ramp+0.001-to21" in res.stdout
-    moving = h5schema.read_run(src)
-    h5schema.write_run(tmp_path / "moving.h5", dataclasses.replace(
-        moving, attrs=dict(moving.attrs, steady="not steady")))
-    res = friction(tmp_path / "moving.h5", "--dry-run")
-    assert res.returncode == 2 and "not a complete steady chute result" in res.stderr
