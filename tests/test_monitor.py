@@ -23,9 +23,8 @@ def test_health_flags_each_problem():
 
 
 def test_overlap_limit_scales_with_the_smaller_body_of_a_large_pair():
-    """A contact of two D_r = 8 grains tolerates 8 times the overlap of two small ones (the
-    Dr 8 Sr 3/4 flow at 21 deg: 0.053 d_s between large grains, refused by the absolute limit);
-    a small grain against a large one keeps the small grains' limit."""
+    """A contact of two D_r = 8 grains tolerates 8 times the overlap of two small ones; a
+    small grain against a large one keeps the small grains' limit."""
     pos, r = lattice()
     base = snapshot(pos, np.zeros_like(pos), r, contacts=[((0, 0), (0, 1), (0, -1))])
     with_pair = lambda ov, dmin: base.__class__(  # noqa: E731
