@@ -344,6 +344,8 @@ def crossval_table(runs):
         left_out = replicas.calibrate(others)
         for q in ("I_D", "vx_mean", "y_large"):
             x, e = own[q]
+            if not np.isfinite(x).sum() >= 2:      # no large grains in the mono layer
+                continue
             ratio = lambda f: replicas.scatter(x, np.hypot(e, f * np.abs(x))).ratio  # noqa: E731
             f_in, f_out = errors.FLOOR.get(q, 0.0), left_out.get(q, 0.0)
             lines.append(f"| {name} | {q} | {ratio(0.0):.2f} | {f_in:.2g} | {ratio(f_in):.2f} | "
