@@ -21,17 +21,18 @@ __all__ = ["MODEL", "FLOOR", "honest", "honest_error", "honest_ratio_error", "pr
 
 #: relative floor per flow-summary quantity (names of lib.h5schema.SUMMARY); quantities not
 #: listed keep their widened block errors. Calibrated on the committed replicas
-#: (campaigns/replicas.table in campaigns/results/paper: Dr 3 Sr 1/2 and Dr 4 Sr 3/4 at 17 deg,
-#: four seeds each, session 6) by lib.replicas.calibrate; docs/benchmark.md shows the numbers,
+#: (campaigns/replicas.table in campaigns/results/paper: the quasi-monodisperse layer, Dr 3 Sr 1/2
+#: and Dr 4 Sr 3/4 at 17 deg, four seeds each, sessions 6 and 7) by lib.replicas.calibrate;
+#: docs/benchmark.md shows the numbers (and each scene left out of the calibration),
 #: tests/test_study_docs.py fails when these differ from what the committed replicas give.
 #: <I_D>, <I>, <mu*> need none: their replicas scatter as their errors say.
 FLOOR: dict[str, float] = {
-    "nu_bulk": 0.0013,
-    "vx_mean": 0.039,
+    "nu_bulk": 0.00095,
+    "vx_mean": 0.032,
     "D_central": 0.0051,
     "y_large": 0.019,
-    "vx_surface": 0.036,
-    "vx_slip": 0.064,
+    "vx_surface": 0.03,
+    "vx_slip": 0.058,
 }
 
 #: name of the model in force, stored with every summary (``/summary`` attribute error_model);
