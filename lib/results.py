@@ -111,11 +111,7 @@ def _copied(src, dest):
 
 
 def sizes(directory):
-    """{relative path: bytes} of the .h5 files under ``directory`` (recursively)."""
-    out = {}
-    for root, _, files in os.walk(directory):
-        for name in files:
-            if name.endswith(".h5"):
-                p = os.path.join(root, name)
-                out[os.path.relpath(p, directory)] = os.path.getsize(p)
-    return dict(sorted(out.items()))
+    """{relative path: bytes} of the results kept in ``directory``: the finished results of
+    :func:`finished` (the folder and its ramps/), not what campaigns/run sets aside in
+    failed/ (git-ignored) or anything else there."""
+    return {os.path.relpath(p, directory): os.path.getsize(p) for p in finished(directory)}

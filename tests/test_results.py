@@ -1,5 +1,7 @@
 """Schema 2 result files: the flow summary and the final configuration round-trip, schema-1
 files still read, and the summary is lib.summary's rule applied to the stored profiles."""
+import shutil
+
 import h5py
 import numpy as np
 import pytest
@@ -101,6 +103,10 @@ def test_bring_upgrades_a_schema_1_run_and_never_replaces(tmp_path):
     np.testing.assert_allclose(back.profiles.vx_err, ref.profiles.vx_err, rtol=1e-12)
     assert results.bring(str(tmp_path / "src" / "a.h5"), str(tmp_path / "dest"), None) is None
     assert results.sizes(tmp_path / "dest") == {"a.h5": (tmp_path / "dest" / "a.h5").stat().st_size}
+    # a result campaigns/run set aside (git-ignored failed/) is not part of the kept data
+    (tmp_path / "dest" / "failed").mkdir()
+    shutil.copy(tmp_path / "dest" / "a.h5", tmp_path / "dest" / "failed" / "a.2026.h5")
+    assert list(results.sizes(tmp_path / "dest")) == ["a.h5"]
 
 
 @pytest.mark.yade
