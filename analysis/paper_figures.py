@@ -70,7 +70,7 @@ def steady_runs(files, theta, skipped=None):
             BAD.append(f)
             continue
         a = run.attrs
-        rank = aggregate.profile_rank(a, theta, min(frictionmethods.SLOPES))
+        rank = aggregate.profile_rank(a, theta)
         if rank is None:
             continue
         why = aggregate.why_unusable(a, run.profiles is not None)

@@ -70,7 +70,7 @@ def mixtures_table(runs, fits):
     campaign's run (lowest seed): state, flow summary, fit and cost; missing ones say so."""
     ranked = {}
     for path, run in runs:          # the mixture's profile run: lib.aggregate.profile_rank
-        rank = aggregate.profile_rank(run.attrs, THETA, min(frictionmethods.SLOPES))
+        rank = aggregate.profile_rank(run.attrs, THETA)
         if rank is not None:
             ranked.setdefault(friction_law.mixture(run.attrs), []).append((rank, path, run))
     by_key = {k: min(c, key=lambda x: (x[0], x[1]))[2] for k, c in ranked.items()}
@@ -121,7 +121,7 @@ def two_starts(runs):
                 or aggregate.why_unusable(a, run.profiles is not None)):
             continue
         key = (friction_law.mixture(a), int(a["seed"]))
-        if aggregate.profile_rank(a, THETA, min(frictionmethods.SLOPES))[1]:
+        if aggregate.profile_rank(a, THETA)[1]:
             other.append((key, _start(a), run))
         else:
             own[key] = run

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from . import summary
+from . import frictionmethods, summary
 
 __all__ = ["COLUMNS", "summarise", "write_csv", "read_csv", "why_unusable", "profile_rank"]
 
@@ -48,18 +48,22 @@ def why_unusable(attrs, has_profiles=True):
     return ""
 
 
-def profile_rank(attrs, theta, below):
-    """The rule that picks a mixture's profile run (its row in the study's table and figures)
-    among its results: a sort key (lowest first), or None if the result cannot be it.
+def profile_rank(attrs, theta):
+    """The rule that picks a mixture's profile run at slope ``theta`` (its row in the study's
+    table and figures) among its results: a sort key (lowest first), or None if the result
+    cannot be it.
 
-    Candidates are runs from a deposit (not ``init=`` continuations) at ``theta`` or, for a
-    mixture that stops there, at a higher slope below ``below`` (deg; the friction-law slopes
-    start there): the lowest slope first, then the campaign's own start (the graded deposit
-    for a mixture, the random one for the quasi-monodisperse layer: campaigns/paper.table),
-    then the lowest seed (a campaign row; other seeds are its replicas).
+    Candidates are runs from a deposit (not ``init=`` continuations) at ``theta`` or, at the
+    campaign's slope, at any slope its methods may start from (lib.frictionmethods
+    .is_start_slope: a mixture that stops at 17 deg is shown where it flows): the lowest slope
+    first, then the campaign's own start (the graded deposit for a mixture, the random one for
+    the quasi-monodisperse layer: campaigns/paper.table), then the lowest seed (a campaign
+    row; other seeds are its replicas).
     """
     th = float(attrs["theta"])
-    if attrs.get("init") or not theta - 1e-6 <= th < below - 1e-6:
+    at_theta = abs(th - theta) < 1e-6
+    campaign = abs(theta - frictionmethods.THETA0) < 1e-6 and frictionmethods.is_start_slope(th)
+    if attrs.get("init") or not (at_theta or campaign):
         return None
     own_start = bool(attrs.get("graded")) == (float(attrs["Sr"]) > 0) and not attrs.get("layered")
     return (round(th, 6), not own_start, int(attrs["seed"]))

@@ -28,7 +28,7 @@ import numpy as np
 from . import friction
 
 __all__ = ["THETA0", "THETA_TOP", "SLOPES", "RATE_SLOW", "RATE_FAST", "STEADY_STOP", "CAMPAIGN", "TARGET", "METHODS", "Job", "plan",
-           "ramp_name", "method_of", "points", "fit", "marginal_cost", "choose"]
+           "is_start_slope", "ramp_name", "method_of", "points", "fit", "marginal_cost", "choose"]
 
 THETA0 = 17.0               #: deg, the campaign's slope: every method starts from its steady state
 THETA_TOP = 21.0            #: deg, the top of the measured range (I_D from ~0.04 to ~0.15)
@@ -65,6 +65,12 @@ class Job:
     needs: tuple = ()
 
 
+def is_start_slope(theta):
+    """True for a slope a mixture's profile run and friction law start from: THETA0, or, for a
+    mixture that stops there, a higher slope below SLOPES where it flows (deg)."""
+    return THETA0 - 1e-6 <= float(theta) < min(SLOPES) - 1e-6
+
+
 def ramp_name(source, rate, theta_end):
     """File name of a ramp result from ``source`` (a result file name): the one rule, shared
     with campaigns/ramps."""
@@ -87,7 +93,7 @@ def plan(source, source_params, run_name, methods="abc"):
     if unknown:
         raise ValueError(f"methods={methods!r}: unknown {sorted(unknown)}; known {sorted(METHODS)}")
     start = float(source_params["theta"])
-    if not THETA0 - 1e-9 <= start < min(SLOPES) - 1e-9:
+    if not is_start_slope(start):
         raise ValueError(f"source {source} is at theta={start:g} deg: the methods start at "
                          f"{THETA0:g} deg, or at the lowest slope below {min(SLOPES):g} where the "
                          f"mixture flows")

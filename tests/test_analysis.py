@@ -220,10 +220,19 @@ def test_compare_runs_gives_z_against_the_first_run(tmp_path):
 def test_profile_rank_picks_the_campaign_run_of_a_mixture():
     from lib import aggregate
     base = dict(Dr=4.0, Sr=0.75, theta=17.0, seed=1, graded=1, layered=0, init="")
-    rank = lambda **kw: aggregate.profile_rank(dict(base, **kw), 17.0, 19.0)  # noqa: E731
+    rank = lambda **kw: aggregate.profile_rank(dict(base, **kw), 17.0)  # noqa: E731
     assert rank() < rank(seed=2) < rank(graded=0)               # own start before any seed
     assert rank(graded=0, seed=1) > rank(seed=4)
     assert rank(theta=18.0) > rank(graded=0, seed=9)            # the campaign's slope first
     assert rank(init="a.h5") is None and rank(theta=19.0) is None and rank(theta=15.0) is None
     mono = dict(base, Dr=1.0, Sr=0.0, graded=0)
-    assert aggregate.profile_rank(mono, 17.0, 19.0) < aggregate.profile_rank(dict(mono, graded=1), 17.0, 19.0)
+    assert aggregate.profile_rank(mono, 17.0) < aggregate.profile_rank(dict(mono, graded=1), 17.0)
+
+
+def test_profile_rank_at_another_slope_takes_that_slope_only():
+    """paper_figures.py --theta 20: the runs at 20 deg, not the 17 deg campaign's start slopes."""
+    from lib import aggregate
+    a = dict(Dr=4.0, Sr=0.75, theta=20.0, seed=1, graded=1, layered=0, init="")
+    assert aggregate.profile_rank(a, 20.0) is not None
+    assert aggregate.profile_rank(dict(a, theta=17.0), 20.0) is None
+    assert aggregate.profile_rank(dict(a, theta=18.0), 20.0) is None

@@ -106,3 +106,8 @@ def test_choose_the_cheapest_method_that_meets_the_targets_everywhere():
     bad = [row("m", m, 1, phi_err=0.01) for m in "abc"]
     best, why = fm.choose(bad)
     assert best is None and "no method meets" in why
+
+
+def test_start_slopes_are_17_deg_and_those_below_the_law_slopes():
+    assert fm.is_start_slope(17.0) and fm.is_start_slope(18.0)
+    assert not fm.is_start_slope(19.0) and not fm.is_start_slope(16.0)
