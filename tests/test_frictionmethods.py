@@ -111,3 +111,50 @@ def test_choose_the_cheapest_method_that_meets_the_targets_everywhere():
 def test_start_slopes_are_17_deg_and_those_below_the_law_slopes():
     assert fm.is_start_slope(17.0) and fm.is_start_slope(18.0)
     assert not fm.is_start_slope(19.0) and not fm.is_start_slope(16.0)
+
+
+def friction(*args):
+    import subprocess
+    import sys
+    from tests.conftest import ROOT
+    return subprocess.run([sys.executable, os.path.join(ROOT, "campaigns", "friction"), *map(str, args)],
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_campaigns_friction_plans_from_a_table_and_refuses_a_bad_source(tmp_path):
+    """The driver's dry run: a table's 17 deg row (and the 18 deg row of a mixture that stops
+    at 17) as sources, the campaign's method by default, the whole comparison on request; a
+    source that is no steady flow is refused before anything runs."""
+    import dataclasses
+    from lib import batch, h5schema
+    from tests.test_analysis import bagnold_run
+    table = tmp_path / "t.table"
+    table.write_text("Dr Sr theta graded\n4 0.75 17 1\n2 0.75 18 1\n3 0.5 20 1\n")
+    for number, row in batch.read_table(table):
+        p = batch.job_params(row)
+        run, _ = bagnold_run(p["theta"], p["Sr"], p["Dr"])
+        run = dataclasses.replace(run, attrs=dict(run.attrs, **p))
+        h5schema.write_run(tmp_path / (batch.job_name(row, p) + ".h5"), run)
+    res = friction("--table", table, "--dir", tmp_path, "--dry-run")
+    assert res.returncode == 0, res.stderr
+    assert "4 jobs: 0 complete, 4 to run" in res.stdout            # c: 19 and 21 deg, twice
+    assert "chute-Dr2-Sr0.75-theta21" in res.stdout and "Dr3-Sr0.5" not in res.stdout
+    src = tmp_path / "chute-Dr4-Sr0.75-theta17-H30-seed1-graded1.h5"
+    res = friction(src, "--methods", "abc", "--dry-run")
+    assert res.returncode == 0 and "5 jobs" in res.stdout and "ramp+0.001-to21" in res.stdout
+    moving = h5schema.read_run(src)
+    h5schema.write_run(tmp_path / "moving.h5", dataclasses.replace(
+        moving, attrs=dict(moving.attrs, steady="not steady")))
+    res = friction(tmp_path / "moving.h5", "--dry-run")
+    assert res.returncode == 2 and "not a complete steady chute result" in res.stderr
+    # a kept failed result (a slope where the mixture does not flow steadily) is not run again
+    # and does not make the call fail (what starts from it is skipped when the jobs run)
+    res = friction(src, "--methods", "b", "--dry-run")
+    name = next(ln.split()[2] for ln in res.stdout.splitlines() if ln.startswith("  c run"))
+    failed = h5schema.read_run(src)
+    h5schema.write_run(tmp_path / name, dataclasses.replace(
+        failed, attrs=dict(failed.attrs, status="failed: overlap", theta=21.0)))
+    res = friction(src, "--methods", "b", "--dry-run")
+    assert res.returncode == 0, res.stderr
+    assert "3 jobs: 0 complete, 2 to run" in res.stdout
+    assert f"failed before, kept, not run again: {name}" in res.stdout
