@@ -67,7 +67,7 @@ def load_points(paths, bad=None, costs=None):
                 if costs is not None:
                     costs.setdefault((mixture(attrs), kind), []).append(
                         (float(attrs["theta"]), float(attrs.get("wall_time", np.nan)),
-                         batch.ramp_cost(_params(attrs), attrs["ramp_rate"],
+                         batch.ramp_cost(params.defaults(attrs), attrs["ramp_rate"],
                                          attrs["ramp_thetaEnd"])))
                 continue
             run = inputs.read_run(path)
@@ -86,13 +86,9 @@ def load_points(paths, bad=None, costs=None):
         if costs is not None:
             costs.setdefault((mixture(a), STEADY), []).append(
                 (float(a["theta"]), float(a.get("wall_time", np.nan)),
-                 batch.job_cost(dict(_params(a), tEnd=a["t_reached"]))[2]))
+                 batch.job_cost(params.defaults(dict(a, tEnd=a["t_reached"])))[2]))
     return pts
 
-
-def _params(attrs):
-    """The chute parameters stored in a result's attributes (defaults where one is missing)."""
-    return {p.name: attrs.get(p.name, p.default) for p in params.SPEC}
 
 
 def fittable(sel):

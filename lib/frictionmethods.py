@@ -14,7 +14,8 @@ All three start from a committed steady flow of the mixture at the campaign's sl
   to the new slope, then averages to its precision), plus the THETA0 run itself.
 
 Pure functions: :func:`plan` lists the jobs (what ``campaigns/friction`` runs),
-:func:`method_of` sorts a result into its method, :func:`points` and :func:`fit` make the law.
+:func:`method_of` sorts a result into its method (analysis/friction_law.py fits each method's
+points), :func:`marginal_cost` and :func:`choose` pick the campaign's method.
 Units: slopes deg, rates deg/t0.
 """
 from __future__ import annotations
@@ -23,12 +24,9 @@ import dataclasses
 import math
 import os
 
-import numpy as np
-
-from . import friction
-
-__all__ = ["THETA0", "THETA_TOP", "SLOPES", "RATE_SLOW", "RATE_FAST", "STEADY_STOP", "CAMPAIGN", "TARGET", "METHODS", "Job", "plan",
-           "is_start_slope", "ramp_name", "method_of", "points", "fit", "marginal_cost", "choose"]
+__all__ = ["THETA0", "THETA_TOP", "SLOPES", "RATE_SLOW", "RATE_FAST", "STEADY_STOP", "CAMPAIGN",
+           "TARGET", "METHODS", "Job", "plan", "is_start_slope", "ramp_name", "method_of",
+           "marginal_cost", "choose"]
 
 THETA0 = 17.0               #: deg, the campaign's slope: every method starts from its steady state
 THETA_TOP = 21.0            #: deg, the top of the measured range (I_D from ~0.04 to ~0.15)
@@ -137,35 +135,6 @@ def method_of(kind, attrs):
         if math.isclose(rate, r, rel_tol=1e-6):
             return method
     return None
-
-
-def points(results):
-    """{method: (I_D, I_D_err, mu, mu_err, theta) arrays} from ``results``: an iterable of
-    (method, kind, values) where values are a run's flow summary (lib.summary.of) or a ramp's
-    point arrays (lib.h5schema.read_ramp)."""
-    acc = {}
-    for method, kind, v in results:
-        if method is None:
-            continue
-        if kind == "ramp":
-            rows = zip(v["I_D"], v["I_D_err"], v["mu_star"], v["mu_star_err"], v["theta"])
-        else:
-            rows = [(v["I_D"], v["I_D_err"], v["mu_star"], v["mu_star_err"], v["theta"])]
-        acc.setdefault(method, []).extend(rows)
-    return {m: tuple(np.array(c, float) for c in zip(*rows)) for m, rows in acc.items()}
-
-
-def fit(pts):
-    """lib.friction.LineFit of one method's points (``points()[m]``), or None when they span
-    fewer than two slopes or number fewer than three."""
-    i_d, i_err, mu, mu_err, theta = pts
-    if len(i_d) < 3 or len(np.unique(np.round(theta, 6))) < 2:
-        return None
-    mu_err = np.where(np.isfinite(mu_err) & (mu_err > 0), mu_err, np.nan)
-    if not np.any(np.isfinite(mu_err)):
-        return friction.fit_friction_law(i_d, mu, None, np.nan_to_num(i_err))
-    mu_err = np.where(np.isfinite(mu_err), mu_err, np.nanmedian(mu_err))
-    return friction.fit_friction_law(i_d, mu, mu_err, np.nan_to_num(i_err))
 
 
 def marginal_cost(method, spent):

@@ -2,7 +2,6 @@
 to which, and the fit of their points."""
 import os
 
-import numpy as np
 import pytest
 
 from lib import frictionmethods as fm
@@ -64,19 +63,6 @@ def test_ramp_name_is_campaign_ramps_rule():
 ])
 def test_method_of(kind, attrs, method):
     assert fm.method_of(kind, attrs) == method
-
-
-def test_points_and_fit_recover_a_law():
-    phi, b = 0.26, 1.1
-    i_d = np.linspace(0.04, 0.12, 9)
-    ramp = dict(I_D=i_d, I_D_err=np.full(9, 1e-3), mu_star=phi + b * i_d,
-                mu_star_err=np.full(9, 2e-3), theta=np.linspace(17, 21, 9))
-    run = dict(I_D=0.04, I_D_err=1e-3, mu_star=phi + b * 0.04, mu_star_err=1e-3, theta=17.0)
-    pts = fm.points([("b", "ramp", ramp), ("c", "run", run), (None, "run", run)])
-    assert set(pts) == {"b", "c"} and len(pts["b"][0]) == 9 and len(pts["c"][0]) == 1
-    f = fm.fit(pts["b"])
-    assert f.phi == pytest.approx(phi) and f.b == pytest.approx(b) and f.dof == 7
-    assert fm.fit(pts["c"]) is None                   # one point: no law
 
 
 def test_marginal_cost_leaves_out_the_common_start():
