@@ -344,7 +344,7 @@ def crossval_table(runs):
         left_out = replicas.calibrate(others)
         for q in ("I_D", "vx_mean", "y_large"):
             x, e = own[q]
-            if not np.isfinite(x).sum() >= 2:      # no large grains in the mono layer
+            if np.isfinite(x).sum() < 2:           # no large grains in the mono layer
                 continue
             ratio = lambda f: replicas.scatter(x, np.hypot(e, f * np.abs(x))).ratio  # noqa: E731
             f_in, f_out = errors.FLOOR.get(q, 0.0), left_out.get(q, 0.0)
@@ -432,25 +432,21 @@ def halves_table(runs):
     return "\n".join(lines)
 
 
-def cost_table(files):
+def cost_table(runs, ramps):
     """Markdown: the measured cost of the committed results, by what they are for: the wall
-    time (``wall_time``, s) of each single-threaded job, summed in core-hours."""
+    time (``wall_time``, s) of each single-threaded job, summed in core-hours. ``runs``:
+    [(path, Run)], ``ramps``: [(path, ramp attributes)]."""
     parts = {}
+    for _, attrs in ramps:
+        part = f"friction-law comparison: method {frictionmethods.method_of('ramp', attrs) or '?'} ramps"
+        parts.setdefault(part, []).append(float(attrs.get("wall_time", math.nan)))
     lowest = {}
-    runs = []
-    for f in files:
-        kind = results.kind_of(f)
-        if kind == "ramp":
-            attrs = h5schema.read_ramp(f)[0]
-            part = f"friction-law comparison: method {frictionmethods.method_of('ramp', attrs) or '?'} ramps"
-            parts.setdefault(part, []).append(float(attrs.get("wall_time", math.nan)))
-        elif kind == "run":
-            a = h5schema.read_run(f).attrs
-            runs.append(a)
-            if not a.get("init"):
-                key = (friction_law.mixture(a), a["theta"])
-                lowest[key] = min(lowest.get(key, a["seed"]), a["seed"])
-    for a in runs:
+    for _, run in runs:
+        a = run.attrs
+        if not a.get("init"):
+            key = (friction_law.mixture(a), a["theta"])
+            lowest[key] = min(lowest.get(key, a["seed"]), a["seed"])
+    for a in (run.attrs for _, run in runs):
         if a.get("init"):
             part = "friction laws: method c steady runs from a 17° state"
         elif a["seed"] == lowest[(friction_law.mixture(a), a["theta"])]:
@@ -468,24 +464,22 @@ def cost_table(files):
     return "\n".join(lines)
 
 
-def steadiness_of_ramps(files):
+def steadiness_of_ramps(runs, ramps):
     """{(mixture key, method): largest |z| of the method's ramp windows against the steady runs
     of the mixture at the methods' slopes} (analysis/ramp_vs_steady.compare, of <I_D> and
-    <mu*>); NaN where no steady run lies inside a ramp's range."""
-    ramps, steady = {}, {}
-    for f in files:
-        kind = results.kind_of(f)
-        if kind == "ramp":
-            a = h5schema.read_ramp(f)[0]
-            method = frictionmethods.method_of("ramp", a)
-            if method:
-                ramps.setdefault((friction_law.mixture(a), method), []).append(f)
-        elif kind == "run":
-            a = h5schema.read_run(f).attrs
-            if any(abs(a["theta"] - th) < 1e-6 for th in (frictionmethods.THETA0,) + frictionmethods.SLOPES):
-                steady.setdefault(friction_law.mixture(a), []).append(f)
+    <mu*>); NaN where no steady run lies inside a ramp's range. ``runs``: [(path, Run)],
+    ``ramps``: [(path, ramp attributes)]."""
+    by_method, steady = {}, {}
+    for f, a in ramps:
+        method = frictionmethods.method_of("ramp", a)
+        if method:
+            by_method.setdefault((friction_law.mixture(a), method), []).append(f)
+    for f, run in runs:
+        a = run.attrs
+        if any(abs(a["theta"] - th) < 1e-6 for th in (frictionmethods.THETA0,) + frictionmethods.SLOPES):
+            steady.setdefault(friction_law.mixture(a), []).append(f)
     out = {}
-    for (key, method), paths in ramps.items():
+    for (key, method), paths in by_method.items():
         zs = [abs(r[q]) for p in paths for r in ramp_vs_steady.compare(p, steady.get(key, []))[1]
               for q in ("z_I_D", "z_mu_star")]
         out[(key, method)] = max(zs) if zs else math.nan
@@ -557,6 +551,7 @@ def blocks(dirs):
     runs = load(dirs)
     files = [f for d in dirs for f in sorted(glob.glob(os.path.join(d, "*.h5")))
              + sorted(glob.glob(os.path.join(d, "ramps", "*.h5")))]
+    ramps = [(f, h5schema.read_ramp(f)[0]) for f in files if results.kind_of(f) == "ramp"]
     costs = {}
     pts = friction_law.load_points(files, costs=costs)
     fits = friction_law.fit_groups(pts)
@@ -567,8 +562,8 @@ def blocks(dirs):
     return {
         (STUDY, "mixtures"): mixtures_table(runs, fits),
         (STUDY, "claims"): claims_table(steady, fits, runs),
-        (STUDY, "friction-methods"): methods_table(pts, fits, costs, steadiness_of_ramps(files)),
-        (STUDY, "cost"): cost_table(files),
+        (STUDY, "friction-methods"): methods_table(pts, fits, costs, steadiness_of_ramps(runs, ramps)),
+        (STUDY, "cost"): cost_table(runs, ramps),
         (STUDY, "few-large"): halves_table(runs),
         (STUDY, "data"): f"`{os.path.relpath(dirs[0], ROOT)}`: {size_text}.",
         (BENCHMARK, "replicas"): replica_table(runs),
