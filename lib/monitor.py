@@ -54,10 +54,11 @@ def health_problem(snap: Snapshot, bed_y, y_top_max, overlap_max):
     if len(snap.c_overlap):
         scale = np.ones_like(snap.c_overlap) if snap.c_dmin is None else np.maximum(snap.c_dmin, 1.0)
         worst = int(np.argmax(snap.c_overlap / scale))
-        if snap.c_overlap[worst] > overlap_max * scale[worst]:
-            pair = "" if scale[worst] == 1.0 else f" between bodies of d >= {scale[worst]:.3g}"
-            return (f"overlap {snap.c_overlap[worst]:.3g} d_s{pair} > overlapMax={overlap_max:g}"
-                    f"{'' if scale[worst] == 1.0 else f' x {scale[worst]:.3g}'} at t={snap.t:.4g} "
+        ov, s = snap.c_overlap[worst], scale[worst]
+        if ov > overlap_max * s:
+            where, limit = ("", f"{overlap_max:g}") if s == 1.0 else (
+                f" between bodies of d >= {s:.3g}", f"{overlap_max:g} x {s:.3g}")
+            return (f"overlap {ov:.3g} d_s{where} > overlapMax={limit} at t={snap.t:.4g} "
                     f"(contacts too soft or dt too large)")
     low = snap.pos[:, 1].min()
     if low < bed_y:
