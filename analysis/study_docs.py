@@ -110,6 +110,14 @@ def mixtures_table(runs, fits):
     return "\n".join(lines)
 
 
+def _steady_mixture_from_deposit(run):
+    """True for a measured steady flow of a bidisperse mixture at THETA, from a deposit (not an
+    ``init=`` continuation): what the starts and the halves checks compare."""
+    a = run.attrs
+    return (a["Sr"] > 0 and not a.get("init") and abs(a["theta"] - THETA) < 1e-6
+            and not aggregate.why_unusable(a, run.profiles is not None))
+
+
 def two_starts(runs):
     """{(mixture key, other start): (z of <I_D>, of central D, of y_large)}: every steady run
     at THETA from another deposit than the campaign's (lib.aggregate.profile_rank's own start)
@@ -117,8 +125,7 @@ def two_starts(runs):
     own, other = {}, []
     for _, run in runs:
         a = run.attrs
-        if (a["Sr"] == 0 or a.get("init") or abs(a["theta"] - THETA) > 1e-6
-                or aggregate.why_unusable(a, run.profiles is not None)):
+        if not _steady_mixture_from_deposit(run):
             continue
         key = (friction_law.mixture(a), int(a["seed"]))
         if aggregate.profile_rank(a, THETA)[1]:
@@ -403,8 +410,7 @@ def halves_table(runs):
     pooled = {}
     for path, run in runs:
         a = run.attrs
-        if (a["Sr"] == 0 or a.get("init") or abs(a["theta"] - THETA) > 1e-6
-                or aggregate.why_unusable(a, run.profiles is not None)):
+        if not _steady_mixture_from_deposit(run):
             continue
         n = len(run.profiles.blocks["nu"])
         half = n // 2
