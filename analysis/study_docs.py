@@ -472,7 +472,7 @@ def cost_table(runs, ramps):
 
 def steadiness_of_ramps(runs, ramps):
     """{(mixture key, method): largest |z| of the method's ramp windows against the steady runs
-    of the mixture at the methods' slopes} (analysis/ramp_vs_steady.compare, of <I_D> and
+    of the mixture between THETA0 and THETA_TOP} (analysis/ramp_vs_steady.compare, of <I_D> and
     <mu*>); NaN where no steady run lies inside a ramp's range. ``runs``: [(path, Run)],
     ``ramps``: [(path, ramp attributes)]."""
     by_method, steady = {}, {}
@@ -482,7 +482,7 @@ def steadiness_of_ramps(runs, ramps):
             by_method.setdefault((friction_law.mixture(a), method), []).append(f)
     for f, run in runs:
         a = run.attrs
-        if any(abs(a["theta"] - th) < 1e-6 for th in (frictionmethods.THETA0,) + frictionmethods.SLOPES):
+        if frictionmethods.THETA0 - 1e-6 <= a["theta"] <= frictionmethods.THETA_TOP + 1e-6:
             steady.setdefault(friction_law.mixture(a), []).append(f)
     out = {}
     for (key, method), paths in by_method.items():
@@ -545,7 +545,10 @@ def methods_table(pts, fits, costs, z_steady):
                      f"{pm(f['b'], f['b_err'])} | {chi} | {zs[0]} | {zs[1]} | {quasi} |")
     best, why = frictionmethods.choose(rows)
     lines += ["", f"Targets: φ to ±{frictionmethods.TARGET['phi_err']:g} and b to "
-              f"±{frictionmethods.TARGET['b_err']:g} (one standard error). Choice: "
+              f"±{frictionmethods.TARGET['b_err']:g} (one standard error). The top slope is "
+              f"{frictionmethods.THETA_TOP:g}° or, for a mixture that does not flow steadily "
+              f"there, the highest slope where it does (`lib.frictionmethods.law_slopes`; "
+              f"the slopes column). Choice: "
               + (f"**method {best}** ({why})." if best else f"none yet ({why}).")
               + f" The campaign measures every mixture's law by method "
               f"{frictionmethods.CAMPAIGN} (`lib.frictionmethods.CAMPAIGN`)."]

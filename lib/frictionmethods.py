@@ -3,7 +3,8 @@ belongs to which (issue 11, section 2).
 
 All three start from a committed steady flow of the mixture at the campaign's slope
 ``THETA0`` (its final configuration, ``init=``/``source=``) and span the same slopes up to
-``THETA_TOP``:
+``THETA_TOP``, or, for a mixture that does not flow steadily there, up to the highest slope
+where it does (:func:`law_slopes`):
 
 - ``a`` the paper's slow upward ramp (``RATE_SLOW`` deg/t0): one point per 20 t0 window;
   quasi-steady only if the layer relaxes faster than the slope changes;
@@ -13,8 +14,8 @@ All three start from a committed steady flow of the mixture at the campaign's sl
 - ``c`` steady runs at ``SLOPES`` from the THETA0 state (the detector waits for the relaxation
   to the new slope, then averages to its precision), plus the THETA0 run itself.
 
-Pure functions: :func:`plan` lists the jobs (what ``campaigns/friction`` runs),
-:func:`method_of` sorts a result into its method (analysis/friction_law.py fits each method's
+Pure functions: :func:`law_slopes` and :func:`plan` list the jobs (what
+``campaigns/friction`` runs), :func:`method_of` sorts a result into its method (analysis/friction_law.py fits each method's
 points), :func:`marginal_cost` and :func:`choose` pick the campaign's method.
 Units: slopes deg, rates deg/t0.
 """
@@ -25,8 +26,8 @@ import math
 import os
 
 __all__ = ["THETA0", "THETA_TOP", "SLOPES", "RATE_SLOW", "RATE_FAST", "STEADY_STOP", "CAMPAIGN",
-           "TARGET", "METHODS", "Job", "plan", "is_start_slope", "ramp_name", "method_of",
-           "marginal_cost", "choose"]
+           "TARGET", "METHODS", "Job", "law_slopes", "plan", "is_start_slope", "ramp_name",
+           "method_of", "marginal_cost", "choose"]
 
 THETA0 = 17.0               #: deg, the campaign's slope: every method starts from its steady state
 THETA_TOP = 21.0            #: deg, the top of the measured range (I_D from ~0.04 to ~0.15)
@@ -43,10 +44,11 @@ CAMPAIGN = "c"
 #: one-standard-error targets of a mixture's law (issue 11)
 TARGET = {"phi_err": 0.005, "b_err": 0.08}
 
-METHODS = {"a": f"slow ramp {THETA0:g} -> {THETA_TOP:g} deg at {RATE_SLOW:g} deg/t0",
-           "b": f"up-down ramp pair {THETA0:g} <-> {THETA_TOP:g} deg at {RATE_FAST:g} deg/t0",
-           "c": f"steady runs at {', '.join(f'{s:g}' for s in (THETA0,) + SLOPES)} deg "
-                f"(3 % or 1500 t0)"}
+#: what each method is; "top": THETA_TOP, or the highest slope where the mixture flows steadily
+METHODS = {"a": f"slow ramp {THETA0:g} deg -> top at {RATE_SLOW:g} deg/t0",
+           "b": f"up-down ramp pair {THETA0:g} deg <-> top at {RATE_FAST:g} deg/t0",
+           "c": f"steady runs at {THETA0:g} deg and {', '.join(f'{s:g}' for s in SLOPES)} deg up to "
+                f"the top (3 % or 1500 t0)"}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -76,7 +78,30 @@ def ramp_name(source, rate, theta_end):
     return f"{stem}-ramp{rate:+g}-to{theta_end:g}.h5"
 
 
-def plan(source, source_params, run_name, methods="abc"):
+def law_slopes(start, unsteady=lambda theta: False):
+    """(method c's slopes above ``start``, the ramps' top slope or None) of one mixture (deg).
+
+    ``unsteady(theta) -> bool``: whether the mixture's method-c run from its ``start`` state
+    at slope ``theta`` has ended without a steady uniform flow (a kept failed or unsteady
+    result). The law spans the slopes
+    where the mixture flows steadily: SLOPES, up to the highest one it is steady at (the top,
+    where the ramps go and b's down leg starts). Where a slope of SLOPES is lost, the midpoint
+    between ``start`` and the highest steady slope (min(SLOPES) if none is) is added, so that
+    the law keeps two slopes besides its start (Dr 8 Sr 3/4, session 7: 21 deg unsteady, 18 deg
+    added). Unsteady slopes stay in the list: their kept results are the measurement.
+    """
+    steady = [s for s in SLOPES if not unsteady(s)]
+    slopes = list(SLOPES)
+    if len(steady) < len(SLOPES):
+        fill = 0.5 * (start + max(steady, default=min(SLOPES)))
+        slopes.append(fill)
+        if not unsteady(fill):
+            steady.append(fill)
+    top = max(steady, default=None)
+    return sorted(slopes, reverse=True), top
+
+
+def plan(source, source_params, run_name, methods="abc", unsteady=lambda name: False):
     """The jobs of ``methods`` for the mixture whose steady THETA0 result is ``source`` (or,
     for a mixture that stops at THETA0, its steady result at the lowest slope where it flows,
     below SLOPES: the ramps then start there).
@@ -84,8 +109,11 @@ def plan(source, source_params, run_name, methods="abc"):
     ``source`` is the result's path as the jobs will name it (``init=``/``source=``, relative
     to the repository); ``source_params`` its parameters (the grain-defining ones are what a
     run from it must repeat: Dr, Sr, H, L, poly, seed); ``run_name(params) -> file name`` the
-    campaign's naming rule (lib.params.default_out's basename). Jobs come in priority order:
-    method c first (b's down leg starts from its top slope), then b, then a.
+    campaign's naming rule (lib.params.default_out's basename); ``unsteady(file name) -> bool``
+    whether that method-c result has ended without a steady flow (:func:`law_slopes` then
+    narrows the range). Every method runs method c's slopes: the ramps go to the highest
+    steady one and need its run (b's down leg starts from it, and the ramps are judged against
+    the steady runs). Jobs come in priority order: method c, the top slope first, then b, a.
     """
     unknown = set(methods) - set(METHODS)
     if unknown:
@@ -98,25 +126,26 @@ def plan(source, source_params, run_name, methods="abc"):
     grains = {k: source_params[k] for k in ("Dr", "Sr", "H", "L", "poly", "seed")
               if k in source_params}
     src_name = os.path.basename(source)
-    jobs, tops = [], {}
-    if "c" in methods or "b" in methods:
-        for theta in sorted(SLOPES, reverse=True):      # the top slope first: b needs it
-            if "c" not in methods and theta != THETA_TOP:
-                continue
-            p = dict(grains, theta=theta, init=source, **STEADY_STOP)
-            name = run_name(p)
-            tops[theta] = name
-            jobs.append(Job("c", "run", p, name, (src_name,)))
+
+    def c_run(theta):
+        p = dict(grains, theta=theta, init=source, **STEADY_STOP)
+        return Job("c", "run", p, run_name(p), (src_name,))
+
+    slopes, top = law_slopes(start, lambda theta: unsteady(c_run(theta).out))
+    runs = {theta: c_run(theta) for theta in slopes}
+    jobs = list(runs.values())
+    if top is None or not set(methods) & {"a", "b"}:
+        return jobs
+    top_run = runs[top].out
+    top_path = os.path.join(os.path.dirname(source), top_run)
     if "b" in methods:
-        top = tops[THETA_TOP]
-        top_path = os.path.join(os.path.dirname(source), top)
-        jobs.append(Job("b", "ramp", dict(source=source, rate=RATE_FAST, thetaEnd=THETA_TOP),
-                        "ramps/" + ramp_name(source, RATE_FAST, THETA_TOP), (src_name,)))
+        jobs.append(Job("b", "ramp", dict(source=source, rate=RATE_FAST, thetaEnd=top),
+                        "ramps/" + ramp_name(source, RATE_FAST, top), (src_name, top_run)))
         jobs.append(Job("b", "ramp", dict(source=top_path, rate=-RATE_FAST, thetaEnd=start),
-                        "ramps/" + ramp_name(top, -RATE_FAST, start), (top,)))
+                        "ramps/" + ramp_name(top_run, -RATE_FAST, start), (top_run,)))
     if "a" in methods:
-        jobs.append(Job("a", "ramp", dict(source=source, rate=RATE_SLOW, thetaEnd=THETA_TOP),
-                        "ramps/" + ramp_name(source, RATE_SLOW, THETA_TOP), (src_name,)))
+        jobs.append(Job("a", "ramp", dict(source=source, rate=RATE_SLOW, thetaEnd=top),
+                        "ramps/" + ramp_name(source, RATE_SLOW, top), (src_name, top_run)))
     return jobs
 
 
@@ -144,8 +173,8 @@ def marginal_cost(method, spent):
     mixture's results (analysis/friction_law.load_points' ``costs``; work: particle-steps at
     the unloaded rate, independent of the machine's load). Method c: its steady runs other than
     those at the mixture's lowest slope (its profile run and replicas, which every method
-    starts from); a and b: their ramps, b also its down leg's start, the steady run at
-    THETA_TOP (shared with c when both are measured).
+    starts from); a and b: their ramps, b also its down leg's start, the steady run at the
+    mixture's top slope (the highest steady one; shared with c when both are measured).
     """
     steady = spent.get("c", [])
     start = min((e[0] for e in steady), default=THETA0)
@@ -154,7 +183,8 @@ def marginal_cost(method, spent):
     else:
         mine = list(spent.get(method, []))
         if method == "b":
-            mine += [e for e in steady if math.isclose(e[0], THETA_TOP, abs_tol=1e-6)]
+            top = max((e[0] for e in steady), default=THETA_TOP)
+            mine += [e for e in steady if math.isclose(e[0], top, abs_tol=1e-6)]
     return (float(sum(e[1] for e in mine)), float(sum(e[2] for e in mine)))
 
 

@@ -24,7 +24,9 @@ def test_plan_orders_jobs_by_what_they_start_from():
     assert down.params["source"] == os.path.join(os.path.dirname(SRC), "run-theta21.h5")
     assert down.params["rate"] == -fm.RATE_FAST and down.params["thetaEnd"] == 17.0
     assert down.needs == ("run-theta21.h5",)
-    assert all(j.needs == (os.path.basename(SRC),) for j in jobs if j is not down)
+    assert all(j.needs == (os.path.basename(SRC),) for j in jobs[:2])
+    # the ramps wait for the top slope's run: whether it is steady decides where they go
+    assert up.needs == jobs[4].needs == (os.path.basename(SRC), "run-theta21.h5")
     assert jobs[4].params["rate"] == fm.RATE_SLOW
     assert outs[4] == "ramps/" + fm.ramp_name(SRC, fm.RATE_SLOW, fm.THETA_TOP)
     run = jobs[0].params                 # the source's grains, a new slope, method c's stop
@@ -32,10 +34,32 @@ def test_plan_orders_jobs_by_what_they_start_from():
     assert run["precision"] == fm.STEADY_STOP["precision"]
 
 
-def test_plan_b_alone_still_runs_the_top_slope_and_c_alone_no_ramps():
+def test_plan_b_alone_still_runs_the_steady_slopes_and_c_alone_no_ramps():
     assert [(j.method, j.kind) for j in fm.plan(SRC, ATTRS, name, "b")] == [
-        ("c", "run"), ("b", "ramp"), ("b", "ramp")]
+        ("c", "run"), ("c", "run"), ("b", "ramp"), ("b", "ramp")]
     assert {j.kind for j in fm.plan(SRC, ATTRS, name, "c")} == {"run"}
+
+
+@pytest.mark.parametrize("start, unsteady, slopes, top", [
+    (17.0, (), [21.0, 19.0], 21.0),
+    (17.0, (21.0,), [21.0, 19.0, 18.0], 19.0),          # Dr 8 Sr 3/4 (session 7)
+    (17.0, (21.0, 19.0), [21.0, 19.0, 18.0], 18.0),
+    (17.0, (21.0, 19.0, 18.0), [21.0, 19.0, 18.0], None),
+    (18.0, (21.0,), [21.0, 19.0, 18.5], 19.0),          # a mixture that starts at 18 deg
+])
+def test_law_slopes_stop_below_a_slope_without_steady_flow(start, unsteady, slopes, top):
+    assert fm.law_slopes(start, lambda theta: theta in unsteady) == (slopes, top)
+
+
+def test_plan_narrows_the_range_where_a_run_ended_unsteady():
+    jobs = fm.plan(SRC, ATTRS, name, "abc", unsteady=lambda n: n == "run-theta21.h5")
+    assert [j.out for j in jobs if j.kind == "run"] == [
+        "run-theta21.h5", "run-theta19.h5", "run-theta18.h5"]
+    ramps = [j for j in jobs if j.kind == "ramp"]
+    assert [j.params["thetaEnd"] for j in ramps] == [19.0, 17.0, 19.0]
+    assert ramps[1].params["source"].endswith("run-theta19.h5")
+    none = fm.plan(SRC, ATTRS, name, "ab", unsteady=lambda n: True)
+    assert {j.kind for j in none} == {"run"}                # no steady top: no ramps
 
 
 def test_plan_refuses_unknown_methods_and_a_source_above_the_slopes():
@@ -142,5 +166,8 @@ def test_campaigns_friction_plans_from_a_table_and_refuses_a_bad_source(tmp_path
         failed, attrs=dict(failed.attrs, status="failed: overlap", theta=21.0)))
     res = friction(src, "--methods", "b", "--dry-run")
     assert res.returncode == 0, res.stderr
-    assert "3 jobs: 0 complete, 2 to run" in res.stdout
     assert f"failed before, kept, not run again: {name}" in res.stdout
+    # and the law stops below it: 18 deg added, the ramps to 19 deg (c: 21, 19, 18; b: 2)
+    assert "5 jobs: 0 complete, 4 to run" in res.stdout
+    assert "-theta18-" in res.stdout and "ramp+0.005-to19" in res.stdout
+    assert "to21" not in res.stdout
