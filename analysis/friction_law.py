@@ -3,11 +3,13 @@
     python3 analysis/friction_law.py RUN.h5 [RAMP.h5 ...] --out DIR
 
 Each complete chute result whose flow is 'steady' gives one point (<I_D>, <mu*>) with its
-honest errors (lib.summary); each theta-ramp file gives one point per window. Points are
+honest errors (lib.summary); each theta-ramp file gives one point per window, its errors
+scaled to the windows' scatter about the ramp's trend (lib.friction.window_errors). Points are
 grouped by mixture {Dr; Sr} (Sr = 0 is the quasi-monodisperse reference, whatever Dr says) and
 by method (lib/frictionmethods.py): 'c' the steady runs, 'a' the slow ramps, 'b' the fast
 up-down ramp pairs, 'ramp' ramps at any other rate. Every group with at least three points
-at two or more slopes is fitted (lib/friction.py). Writes DIR/friction_law.csv (columns kind
+at two or more slopes is fitted with errors in both I_D and mu* (lib/friction.py, York's
+line: no regression dilution by the windows' scatter in I_D). Writes DIR/friction_law.csv (columns kind
 (the method), Dr, Sr, n, phi, phi_err, b, b_err, cov (of phi and b), chi2, dof) and
 DIR/friction_law.png.
 
@@ -61,9 +63,12 @@ def load_points(paths, bad=None, costs=None):
             if kind == "theta ramp":
                 attrs, ramp = inputs.read_ramp(path)
                 kind = frictionmethods.method_of("ramp", attrs) or "ramp"
+                # a window's errors understate its scatter: scaled to it (lib.friction)
+                errs = {q: friction.window_errors(ramp["theta"], ramp[q], ramp[q + "_err"])
+                        for q in ("I_D", "mu_star")}
                 for k in range(len(ramp["t"])):
                     pts.append((mixture(attrs), kind, ramp["theta"][k], ramp["I_D"][k],
-                                ramp["I_D_err"][k], ramp["mu_star"][k], ramp["mu_star_err"][k]))
+                                errs["I_D"][k], ramp["mu_star"][k], errs["mu_star"][k]))
                 if costs is not None:
                     costs.setdefault((mixture(attrs), kind), []).append(
                         (float(attrs["theta"]), float(attrs.get("wall_time", np.nan)),
@@ -111,7 +116,8 @@ def fit_groups(pts):
             x, xe, y, ye = (np.array([p[i] for p in sel], float) for i in (3, 4, 5, 6))
             xe = np.where(np.isfinite(xe), xe, 0.0)
             ye = np.where(np.isfinite(ye) & (ye > 0), ye, np.nanmedian(ye[ye > 0]) if np.any(ye > 0) else 0.01)
-            f = friction.fit_friction_law(x, y, ye, xe)
+            # a ramp's points are successive windows, correlated (in file and time order)
+            f = friction.fit_friction_law(x, y, ye, xe, serial=kind != STEADY)
             rows.append(dict(kind=kind, Dr=key[0], Sr=key[1], n=f.n, phi=f.phi, phi_err=f.phi_err,
                              b=f.b, b_err=f.b_err, cov=f.cov, chi2=f.chi2, dof=f.dof))
     return rows

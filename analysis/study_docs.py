@@ -26,7 +26,8 @@ sys.path.insert(0, ROOT)
 from analysis import friction_law, paper_figures, ramp_vs_steady  # noqa: E402
 import numpy as np  # noqa: E402
 
-from lib import aggregate, claims, errors, frictionmethods, h5schema, replicas, results, rheology, stats, summary  # noqa: E402
+from lib import (aggregate, claims, errors, frictionmethods, h5schema, params, replicas, results,  # noqa: E402
+                 rheology, stats, summary)
 from lib import scene as scene_lib  # noqa: E402
 
 STUDY = os.path.join(ROOT, "docs", "study.md")
@@ -147,7 +148,7 @@ def claims_table(by_key, fits=None, all_runs=None):
     [(path, Run)] for claim (ix) (other starts)."""
     mono = by_key.get((1.0, 0.0))
     bi = {k: r for k, r in sorted(by_key.items()) if k != (1.0, 0.0)}
-    name = lambda k: f"Dr {k[0]:g} Sr {k[1]:g}"  # noqa: E731
+    name = lambda k: params.mixture_name(*k)  # noqa: E731
     rows = []
 
     def row(claim, measure, cells, verdicts):
@@ -260,7 +261,7 @@ def replica_table(runs):
         if len(members) < 2:
             continue
         a = members[0].attrs
-        scene = ("mono" if a["Sr"] == 0 else f"Dr {a['Dr']:g} Sr {a['Sr']:g}") + f" {a['theta']:g}°"
+        scene = params.mixture_name(a["Dr"], a["Sr"]) + f" {a['theta']:g}°"
         raw = [summary.flow_summary(r, honest=False) for r in members]
         hon = [summary.flow_summary(r) for r in members]
         for q in replicas.QUANTITIES:
@@ -338,7 +339,7 @@ def crossval_table(runs):
                                key=lambda kv: str(kv[0])):
         if len(members) >= 2:
             a = members[0].attrs
-            name = ("mono" if a["Sr"] == 0 else f"Dr {a['Dr']:g} Sr {a['Sr']:g}") + f" {a['theta']:g}°"
+            name = params.mixture_name(a["Dr"], a["Sr"]) + f" {a['theta']:g}°"
             raw = [summary.flow_summary(r, honest=False) for r in members]
             scenes[name] = {q: (np.array([x[q] for x in raw]), np.array([x[q + "_err"] for x in raw]))
                             for q in replicas.QUANTITIES}
@@ -373,7 +374,7 @@ def replica_diagnostics(runs):
         if len(members) < 2:
             continue
         a = members[0].attrs
-        scene = ("mono" if a["Sr"] == 0 else f"Dr {a['Dr']:g} Sr {a['Sr']:g}") + f" {a['theta']:g}°"
+        scene = params.mixture_name(a["Dr"], a["Sr"]) + f" {a['theta']:g}°"
         vals = []
         for r in sorted(members, key=lambda r: r.attrs["seed"]):
             s = summary.flow_summary(r, honest=False)
@@ -424,7 +425,7 @@ def halves_table(runs):
             if math.isfinite(z[q]):
                 pooled.setdefault((group, q), []).append(z[q])
         n_l = a.get("N_l", math.nan)
-        lines.append(f"| Dr {a['Dr']:g} Sr {a['Sr']:g} seed {a['seed']} | "
+        lines.append(f"| {params.mixture_name(a['Dr'], a['Sr'])} seed {a['seed']} | "
                      f"{'–' if not math.isfinite(n_l) else int(n_l)} | "
                      f"{s1['t_from']:.0f}–{s2['t_to']:.0f} | "
                      + " | ".join(f"{z[q]:+.1f}" for q in HALVES) + " |")
@@ -493,13 +494,17 @@ def steadiness_of_ramps(runs, ramps):
 
 
 def method_rows(pts, fits, costs, z_steady=None):
-    """[{key, method, fit, cost, wall, z_phi, z_b, z_steady}] for every mixture with a ramp
-    method fitted: its fits by each method (lib/frictionmethods.py), the marginal cost in
+    """[{key, method, fit, cost, wall, z_phi, z_b, z_steady, b_exact}] for every mixture with a
+    ramp method fitted: its fits by each method (lib/frictionmethods.py), the marginal cost in
     core-seconds (work at the unloaded rate, and wall time), the differences from the slow
     ramp (method a) in combined standard errors, and ``z_steady`` {(key, method): largest |z|
-    of a ramp method's windows against the steady runs} (0 for method c, the reference)."""
+    of a ramp method's windows against the steady runs} (0 for method c, the reference);
+    ``b_exact`` the b of the same points fitted with I_D taken as exact."""
     z_steady = z_steady or {}
     fit_of = {((r["Dr"], r["Sr"]), r["kind"]): r for r in fits}
+    # the same points fitted as if I_D were exact: what regression dilution does to b
+    exact = {((r["Dr"], r["Sr"]), r["kind"]): r
+             for r in friction_law.fit_groups([p[:4] + (0.0,) + p[5:] for p in pts])}
     keys = sorted({k for k, m in fit_of if m in ("a", "b")})
     rows = []
     for key in keys:
@@ -515,7 +520,7 @@ def method_rows(pts, fits, costs, z_steady=None):
             wall, work = frictionmethods.marginal_cost(method, spent)
             rows.append(dict(key=key, method=method, fit=f, phi_err=f["phi_err"],
                              b_err=f["b_err"], cost=work, wall=wall,
-                             z_phi=z["phi"], z_b=z["b"],
+                             z_phi=z["phi"], z_b=z["b"], b_exact=exact[(key, method)]["b"],
                              z_steady=0.0 if method == "c" else z_steady.get((key, method), math.nan),
                              slopes=sorted({round(p[2], 1) for p in pts
                                             if p[0] == key and p[1] == method})))
@@ -528,11 +533,12 @@ def methods_table(pts, fits, costs, z_steady):
     if not rows:
         return "No mixture has a ramp-measured law yet: the comparison is not measured."
     lines = ["| mixture | method | points | slopes (deg) | cost (core-min): work, wall | φ | b "
-             "| χ²/dof | φ − φ_a (σ) | b − b_a (σ) | ramp windows against the steady runs: largest abs(z) |",
-             "|" + "---|" * 11]
+             "| χ²/dof | φ − φ_a (σ) | b − b_a (σ) | ramp windows against the steady runs: largest abs(z) "
+             "| b with I_D taken as exact |",
+             "|" + "---|" * 12]
     for r in rows:
         f, key = r["fit"], r["key"]
-        name = "mono" if key == (1.0, 0.0) else f"Dr {key[0]:g} Sr {key[1]:g}"
+        name = params.mixture_name(*key)
         span = f"{min(r['slopes']):g}–{max(r['slopes']):g}" if len(r["slopes"]) > 3 else \
             ", ".join(f"{t:g}" for t in r["slopes"])
         chi = f"{f['chi2'] / f['dof']:.2f}" if f["dof"] > 0 else "–"
@@ -542,7 +548,8 @@ def methods_table(pts, fits, costs, z_steady):
         lines.append(f"| {name} | {r['method']}: {frictionmethods.METHODS[r['method']]} | "
                      f"{f['n']} | {span} | {r['cost'] / 60:.0f}, {r['wall'] / 60:.0f} | "
                      f"{pm(f['phi'], f['phi_err'])} | "
-                     f"{pm(f['b'], f['b_err'])} | {chi} | {zs[0]} | {zs[1]} | {quasi} |")
+                     f"{pm(f['b'], f['b_err'])} | {chi} | {zs[0]} | {zs[1]} | {quasi} | "
+                     f"{r['b_exact']:.3f} |")
     best, why = frictionmethods.choose(rows)
     lines += ["", f"Targets: φ to ±{frictionmethods.TARGET['phi_err']:g} and b to "
               f"±{frictionmethods.TARGET['b_err']:g} (one standard error). The top slope is "

@@ -25,9 +25,11 @@ import dataclasses
 import math
 import os
 
+from lib import params
+
 __all__ = ["THETA0", "THETA_TOP", "SLOPES", "RATE_SLOW", "RATE_FAST", "STEADY_STOP", "CAMPAIGN",
            "TARGET", "METHODS", "Job", "law_slopes", "plan", "is_start_slope", "ramp_name",
-           "method_of", "marginal_cost", "choose"]
+           "method_of", "marginal_cost", "meets", "choose"]
 
 THETA0 = 17.0               #: deg, the campaign's slope: every method starts from its steady state
 THETA_TOP = 21.0            #: deg, the top of the measured range (I_D from ~0.04 to ~0.15)
@@ -188,18 +190,23 @@ def marginal_cost(method, spent):
     return (float(sum(e[1] for e in mine)), float(sum(e[2] for e in mine)))
 
 
+def meets(row):
+    """True if a method's law on one mixture meets TARGET (a ramp method only if its windows
+    are quasi-steady: z_steady <= 2 against the steady runs; method c is that reference)."""
+    return (row["phi_err"] <= TARGET["phi_err"] and row["b_err"] <= TARGET["b_err"]
+            and (row["method"] == "c" or row["z_steady"] <= 2))
+
+
 def choose(rows):
-    """(method, reason): the cheapest method that meets TARGET on every mixture where all
-    three were measured, a ramp method only where its windows are quasi-steady, or (None,
-    reason).
+    """(method, reason): the cheapest method that meets TARGET (:func:`meets`) on every
+    mixture where all three were measured and at least one of them meets it, or (None,
+    reason). A mixture on which no method meets the targets at the measured cost (Dr 8 Sr 3/4
+    over its 17-19 deg range) cannot tell the methods apart: the reason names it, and its law
+    needs longer runs whichever method measures it.
 
     ``rows``: [{key, method, phi_err, b_err, cost, z_steady}]: cost its marginal work in
     core-seconds (marginal_cost's second value), z_steady the largest |z| of its windows
-    against the steady runs of the mixture at their slopes (analysis/ramp_vs_steady.py;
-    method c is the steady reference). Quasi-steady: z_steady <= 2. The linear laws of the
-    methods are not compared by their phi and b: where mu*(I_D) is curved over the range, a
-    straight line's phi and b depend on where its points lie (a ramp's spread evenly in theta,
-    method c's at its slopes), while pointwise the methods measure the same law.
+    against the steady runs of the mixture at their slopes (analysis/ramp_vs_steady.py).
     """
     by_key = {}
     for r in rows:
@@ -207,17 +214,22 @@ def choose(rows):
     full = {k: m for k, m in by_key.items() if set(m) >= set(METHODS)}
     if not full:
         return None, "no mixture has all three methods measured"
-    ok, total = [], {}
-    for method in METHODS:
-        rs = [m[method] for m in full.values()]
-        if all(r["phi_err"] <= TARGET["phi_err"] and r["b_err"] <= TARGET["b_err"]
-               and (method == "c" or r["z_steady"] <= 2) for r in rs):
-            ok.append(method)
-        total[method] = sum(r["cost"] for r in rs)
+    beyond = sorted(k for k, m in full.items() if not any(meets(r) for r in m.values()))
+    judged = {k: m for k, m in full.items() if k not in beyond}
+    note = ""
+    if beyond:
+        names = ", ".join(params.mixture_name(*k) if isinstance(k, tuple) else str(k)
+                          for k in beyond)
+        note = f"; no method reaches the targets on {names} at the measured cost"
+    if not judged:
+        return None, (f"no method meets phi +- {TARGET['phi_err']:g}, b +- {TARGET['b_err']:g} "
+                      f"(a ramp also quasi-steady) on any of {len(full)} mixture(s){note}")
+    ok = [m for m in METHODS if all(meets(mm[m]) for mm in judged.values())]
+    total = {m: sum(mm[m]["cost"] for mm in judged.values()) for m in METHODS}
     if not ok:
         return None, (f"no method meets phi +- {TARGET['phi_err']:g}, b +- {TARGET['b_err']:g} "
-                      f"(a ramp also quasi-steady) on all of {len(full)} mixture(s)")
+                      f"(a ramp also quasi-steady) on all of {len(judged)} mixture(s){note}")
     best = min(ok, key=lambda m: total[m])
     return best, (f"cheapest of the methods within phi +- {TARGET['phi_err']:g} and "
                   f"b +- {TARGET['b_err']:g}, ramps quasi-steady against the steady runs, on "
-                  f"{len(full)} mixture(s): {', '.join(sorted(ok))}")
+                  f"{len(judged)} mixture(s): {', '.join(sorted(ok))}{note}")

@@ -18,7 +18,8 @@ import dataclasses
 import math
 
 __all__ = ["Param", "SPEC", "ParamError", "defaults", "parse_cli", "validate", "markdown_table",
-           "default_out", "check_init", "main_job_start", "GRAIN_DEFINING", "RAMP_SPEC", "validate_ramp"]
+           "default_out", "mixture_name", "check_init", "main_job_start", "GRAIN_DEFINING", "RAMP_SPEC",
+           "validate_ramp"]
 
 
 class ParamError(ValueError):
@@ -321,3 +322,9 @@ def default_out(p: dict) -> str:
     tags += [f"{s.name}{_tag_value(p[s.name])}" for s in SPEC
              if s.name not in _ALWAYS + BOOKKEEPING and p[s.name] != s.default]
     return f"runs/chute-{'-'.join(tags)}.h5"
+
+
+def mixture_name(dr, sr) -> str:
+    """A mixture's name in tables and messages: 'mono' for the quasi-monodisperse layer
+    (Sr = 0, whatever Dr says), else 'Dr 4 Sr 0.75'."""
+    return "mono" if float(sr) == 0 else f"Dr {float(dr):g} Sr {float(sr):g}"

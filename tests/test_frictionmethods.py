@@ -115,7 +115,12 @@ def test_choose_the_cheapest_method_that_meets_the_targets_everywhere():
     assert fm.choose(rows[:2])[0] is None            # no mixture with all three
     bad = [row("m", m, 1, phi_err=0.01) for m in "abc"]
     best, why = fm.choose(bad)
-    assert best is None and "no method meets" in why
+    assert best is None and "no method meets" in why and "Dr 0 Sr 0" not in why
+    # a mixture no method measures to the targets does not vote, and is named
+    best, why = fm.choose(rows + [dict(r, key=(8.0, 0.75)) for r in bad])
+    assert best == "b" and "no method reaches the targets on Dr 8 Sr 0.75" in why
+    rows[4] = row("x", "b", 40, b_err=0.09)
+    assert fm.choose(rows + [dict(r, key=(8.0, 0.75)) for r in bad])[0] == "c"
 
 
 def test_start_slopes_are_17_deg_and_those_below_the_law_slopes():

@@ -140,6 +140,69 @@ def test_friction_fit_with_errors_in_x():
         fit_friction_law([0.1, np.nan], [0.3, 0.4])
 
 
+def test_friction_fit_is_not_flattened_by_scatter_in_I_D():
+    """Ramp windows scatter in I_D by a good part of the range (D_r = 8: 0.03 of 0.04); a fit
+    of mu* on I_D as if I_D were exact gives b x var(true) / var(measured) (here ~0.4 b).
+    With the errors in I_D the line is York's: b within its error, the error honest."""
+    from lib.friction import fit_friction_law
+    rng = np.random.default_rng(7)
+    pulls, naive = [], []
+    for trial in range(200):
+        truth = rng.uniform(0.05, 0.2, 60)
+        sx, sy = np.full(60, 0.03), np.full(60, 0.01)
+        x, y = truth + rng.normal(0, sx), 0.28 + 0.6 * truth + rng.normal(0, sy)
+        f = fit_friction_law(x, y, sy, sx)
+        pulls.append((f.b - 0.6) / f.b_err)
+        naive.append(fit_friction_law(x, y, sy).b)
+    assert abs(np.mean(pulls)) < 0.25 and 0.8 < np.std(pulls) < 1.25
+    var_true = 0.15 ** 2 / 12                        # the dilution the errors in x undo
+    assert np.mean(naive) == pytest.approx(0.6 * var_true / (var_true + 0.03 ** 2), rel=0.1)
+
+
+def test_friction_fit_limits_and_symmetry():
+    from lib.friction import fit_friction_law
+    rng = np.random.default_rng(3)
+    x = rng.uniform(0.02, 0.3, 15)
+    sy, sx = rng.uniform(0.005, 0.02, 15), rng.uniform(0.005, 0.02, 15)
+    y = 0.27 + 0.55 * x + rng.normal(0, sy)
+    # no error in x: weighted least squares, closed form
+    w = 1 / sy ** 2
+    a = np.array([[w.sum(), (w * x).sum()], [(w * x).sum(), (w * x * x).sum()]])
+    phi, b = np.linalg.solve(a, [(w * y).sum(), (w * x * y).sum()])
+    f = fit_friction_law(x, y, sy)
+    assert (f.phi, f.b) == pytest.approx((phi, b), rel=1e-9)
+    assert f.b_err == pytest.approx(np.sqrt(np.linalg.inv(a)[1, 1]) * max(1, np.sqrt(f.chi2 / f.dof)))
+    # errors in both: the line does not depend on which axis is which (York's property)
+    xy, yx = fit_friction_law(x, y, sy, sx), fit_friction_law(y, x, sx, sy)
+    assert yx.b == pytest.approx(1 / xy.b, rel=1e-8)
+    assert -yx.phi / yx.b == pytest.approx(xy.phi, rel=1e-8)
+
+
+def test_serial_points_widen_the_errors_when_their_noise_is_correlated():
+    from lib.friction import fit_friction_law
+    rng = np.random.default_rng(5)
+    n = 200
+    x = np.linspace(0.03, 0.15, n)
+    noise = np.convolve(rng.normal(0, 0.01, n + 9), np.ones(10) / np.sqrt(10), "valid")
+    y, s = 0.28 + 0.8 * x + noise, np.full(n, 0.01)
+    white, serial = fit_friction_law(x, y, s), fit_friction_law(x, y, s, serial=True)
+    assert serial.b == white.b and serial.b_err > 2 * white.b_err
+    rng_y = 0.28 + 0.8 * x + rng.normal(0, 0.01, n)
+    assert fit_friction_law(x, rng_y, s, serial=True).b_err < 1.3 * fit_friction_law(x, rng_y, s).b_err
+
+
+def test_window_errors_come_to_the_windows_scatter_about_the_trend():
+    from lib.friction import window_errors
+    rng = np.random.default_rng(2)
+    theta = np.linspace(17, 21, 200)
+    stated = np.linspace(0.002, 0.004, 200)
+    v = 0.04 + 0.02 * (theta - 17) + 0.003 * (theta - 17) ** 2 + rng.normal(0, 3 * stated)
+    out = window_errors(theta, v, stated)
+    assert out / stated == pytest.approx(np.full(200, 3.0), rel=0.15)   # relative sizes kept
+    with pytest.raises(ValueError, match="finite windows"):
+        window_errors(theta[:4], v[:4], stated[:4])
+
+
 def test_why_unusable_is_the_one_filter_of_mixture_points():
     from lib.aggregate import why_unusable
     ok = {"status": "complete", "steady": "steady"}
