@@ -26,9 +26,8 @@ def ramp_value_at(theta, v, v_err, theta_s):
 
     A straight line in theta through the windows (they span +-dtheta, across which v changes)
     is evaluated at theta_s; its error is the least-squares one from the scatter about the
-    line, widened for the correlation of successive windows (lib.stats.error_factor on the
-    residuals in window order; the factor does not depend on the time unit). One window: its
-    own value and error.
+    line, widened for the correlation of successive windows (lib.stats.serial_factor of the
+    residuals in window order). One window: its own value and error.
     """
     if len(v) == 1:
         return float(v[0]), float(v_err[0])
@@ -40,7 +39,7 @@ def ramp_value_at(theta, v, v_err, theta_s):
     resid = v - a @ coef
     s2 = np.sum(resid ** 2) / (len(v) - 2)
     err = np.sqrt(s2 * np.linalg.inv(a.T @ a)[0, 0])
-    return float(coef[0]), float(err * stats.error_factor(resid, 1.0, len(v))[1])
+    return float(coef[0]), float(err * stats.serial_factor(resid))
 
 
 def compare(ramp_path, steady_paths, dtheta=0.5, bad=None):

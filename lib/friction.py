@@ -18,6 +18,8 @@ import dataclasses
 
 import numpy as np
 
+from lib import stats
+
 __all__ = ["LineFit", "fit_friction_law", "window_errors", "offset"]
 
 
@@ -40,9 +42,9 @@ def fit_friction_law(i_d, mu, mu_err=None, i_err=None, serial=False, max_iter=10
     weights, errors from the scatter) and ``i_err`` (None: I_D exact), York et al. (2004).
 
     ``serial``: the points are successive windows of one record (a ramp), whose noise is
-    correlated from one to the next: phi_err and b_err are widened by sqrt((1 + r1) / (1 - r1)),
-    r1 the lag-1 autocorrelation of the normalised residuals in point order (taken in [0,
-    0.95]). Points with non-finite values are dropped; at least two must remain.
+    correlated from one to the next: phi_err and b_err are widened by lib.stats.serial_factor
+    of the normalised residuals in point order. Points with non-finite values are dropped; at
+    least two must remain.
     """
     x = np.asarray(i_d, float)
     y = np.asarray(mu, float)
@@ -81,13 +83,8 @@ def fit_friction_law(i_d, mu, mu_err=None, i_err=None, serial=False, max_iter=10
     scale = max(chi2 / dof, 1.0) if dof > 0 else 1.0
     if mu_err is None:                  # unweighted: errors from the scatter alone
         scale = chi2 / dof if dof > 0 else np.nan
-    if serial and len(z) > 3:
-        # AR(1): the variance of a mean of n points with lag-1 correlation r1 is (1 + r1) /
-        # (1 - r1) times the white-noise one. Not lib.stats.error_factor: its continuous-time
-        # model wants series sampled much faster than their correlation time, and reads ~1.4
-        # into white noise sampled once per window
-        r1 = min(max(float(np.corrcoef(z[:-1], z[1:])[0, 1]), 0.0), 0.95)
-        scale *= (1 + r1) / (1 - r1)
+    if serial:
+        scale *= stats.serial_factor(z) ** 2
     cov = cov * scale
     return LineFit(phi=float(phi), b=float(b), phi_err=float(np.sqrt(cov[0, 0])),
                    b_err=float(np.sqrt(cov[1, 1])), cov=float(cov[0, 1]), chi2=chi2, dof=dof,

@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["block_slices", "block_error", "correlation_time", "block_error_factor", "error_factor"]
+__all__ = ["block_slices", "block_error", "correlation_time", "block_error_factor", "error_factor",
+           "serial_factor"]
 
 
 def block_slices(n_samples, n_blocks):
@@ -116,3 +117,18 @@ def error_factor(x, dt, n_blocks):
     tau = correlation_time(x, dt)
     record = np.sum(np.isfinite(x)) * dt
     return tau, block_error_factor(min(tau, record / 10), record / n_blocks, n_blocks)
+
+
+def serial_factor(resid):
+    """Error factor sqrt((1 + r1) / (1 - r1)) for a mean or fit over successive points whose
+    residuals ``resid`` (in order) have lag-1 autocorrelation r1, taken in [0, 0.95]: the
+    variance of a mean of an AR(1) series over the white-noise one. For records sampled once
+    per window (ramp windows), where :func:`error_factor`'s continuous-time model, made for
+    series sampled much faster than their correlation time, reads about 1.4 into white noise.
+    1 for fewer than four points."""
+    z = np.asarray(resid, float)
+    z = z[np.isfinite(z)]
+    if len(z) < 4 or np.ptp(z) == 0:
+        return 1.0
+    r1 = min(max(float(np.corrcoef(z[:-1], z[1:])[0, 1]), 0.0), 0.95)
+    return float(np.sqrt((1 + r1) / (1 - r1)))

@@ -257,3 +257,14 @@ def test_block_error_factor_restores_the_true_scatter_of_means():
     assert f * rms == pytest.approx(true, rel=0.1)
     assert stats.block_error_factor(0.1, 60.0, 10) == pytest.approx(1.0, abs=0.01)
     assert stats.block_error_factor(float("nan"), 60.0, 10) == 1.0
+
+
+def test_serial_factor_is_one_for_white_noise_and_the_ar1_factor_otherwise():
+    from lib.stats import serial_factor
+    rng = np.random.default_rng(11)
+    assert serial_factor(rng.normal(size=400)) == pytest.approx(1.0, abs=0.1)
+    x = np.zeros(4000)
+    for k in range(1, len(x)):                       # AR(1), r1 = 0.5: sqrt(1.5 / 0.5)
+        x[k] = 0.5 * x[k - 1] + rng.normal()
+    assert serial_factor(x) == pytest.approx(np.sqrt(3.0), rel=0.05)
+    assert serial_factor([1.0, 2.0, 3.0]) == 1.0     # too few points to tell
