@@ -527,6 +527,13 @@ def method_rows(pts, fits, costs, z_steady=None):
     return rows
 
 
+def to_target(row):
+    """Factor on a method's work that brings its phi and b errors to the targets, errors
+    falling as 1/sqrt(work) (averaging time): the larger of (err / target)^2, at least 1."""
+    t = frictionmethods.TARGET
+    return max(1.0, (row["phi_err"] / t["phi_err"]) ** 2, (row["b_err"] / t["b_err"]) ** 2)
+
+
 def methods_table(pts, fits, costs, z_steady):
     """Markdown: the friction-law methods compared (issue 11, section 2) and the choice."""
     rows = method_rows(pts, fits, costs, z_steady)
@@ -534,8 +541,8 @@ def methods_table(pts, fits, costs, z_steady):
         return "No mixture has a ramp-measured law yet: the comparison is not measured."
     lines = ["| mixture | method | points | slopes (deg) | cost (core-min): work, wall | φ | b "
              "| χ²/dof | φ − φ_a (σ) | b − b_a (σ) | ramp windows against the steady runs: largest abs(z) "
-             "| b with I_D taken as exact |",
-             "|" + "---|" * 12]
+             "| b with I_D taken as exact | work to reach the targets (core-min) |",
+             "|" + "---|" * 13]
     for r in rows:
         f, key = r["fit"], r["key"]
         name = params.mixture_name(*key)
@@ -549,7 +556,7 @@ def methods_table(pts, fits, costs, z_steady):
                      f"{f['n']} | {span} | {r['cost'] / 60:.0f}, {r['wall'] / 60:.0f} | "
                      f"{pm(f['phi'], f['phi_err'])} | "
                      f"{pm(f['b'], f['b_err'])} | {chi} | {zs[0]} | {zs[1]} | {quasi} | "
-                     f"{r['b_exact']:.3f} |")
+                     f"{r['b_exact']:.3f} | {r['cost'] * to_target(r) / 60:.0f} |")
     best, why = frictionmethods.choose(rows)
     lines += ["", f"Targets: φ to ±{frictionmethods.TARGET['phi_err']:g} and b to "
               f"±{frictionmethods.TARGET['b_err']:g} (one standard error). The top slope is "
