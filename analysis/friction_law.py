@@ -123,8 +123,12 @@ def fit_groups(pts):
     return rows
 
 
-def plot(pts, rows, path):
-    fig, ax = plt.subplots(figsize=(7, 5))
+def plot(pts, rows, path, ax=None):
+    """mu*(I_D): the points of ``pts`` (steady ones with their error bars, ramp windows as
+    dots) and one line per fit of ``rows``; saved to ``path``, or drawn on ``ax``."""
+    fig = None
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(7, 5))
     keys = sorted({p[0] for p in pts})
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for k, key in enumerate(keys):
@@ -136,8 +140,12 @@ def plot(pts, rows, path):
             if not sel:
                 continue
             x, xe, y, ye = (np.array([p[i] for p in sel], float) for i in (3, 4, 5, 6))
-            ax.errorbar(x, y, xerr=xe, yerr=ye, fmt=marker, color=c,
-                        mfc="none" if mono else c, label=f"{label} ({KIND_NAMES[kind]})")
+            if kind == STEADY:
+                ax.errorbar(x, y, xerr=xe, yerr=ye, fmt=marker, color=c,
+                            mfc="none" if mono else c, label=f"{label} ({KIND_NAMES[kind]})")
+            else:                       # hundreds of windows: their bars would hide the law
+                ax.plot(x, y, marker, color=c, ms=3, alpha=0.4,
+                        label=f"{label} ({KIND_NAMES[kind]} windows)")
         # one line per method: steady points (time-averaged) and ramp windows differ in their
         # errors and a ramp lags behind its slope, so their fits are shown apart
         xs = np.linspace(0, max(p[3] for p in pts) * 1.1, 10)
@@ -149,11 +157,29 @@ def plot(pts, rows, path):
     ax.set_xlabel(r"$\langle I_\mathcal{D}\rangle$ (eq. 6)")
     ax.set_ylabel(r"$\langle\mu^*\rangle=\langle\tau/P\rangle$")
     ax.set_xlim(left=0)
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7 if fig else 6)
     ax.set_title(r"friction law $\mu^*=\phi+b\,I_\mathcal{D}$ (eq. 7)")
+    if fig is not None:
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+
+
+def plot_methods(pts, rows, path):
+    """The methods compared: one panel per mixture measured by a ramp method as well as by
+    steady runs, each method's points and line (docs/study.md, section 2). Nothing written
+    (False) if there is no such mixture."""
+    keys = sorted({p[0] for p in pts if p[1] != STEADY} & {p[0] for p in pts if p[1] == STEADY})
+    if not keys:
+        return False
+    fig, axes = plt.subplots(1, len(keys), figsize=(4.2 * len(keys), 4), squeeze=False)
+    for ax, key in zip(axes[0], keys):
+        plot([p for p in pts if p[0] == key], [r for r in rows if (r["Dr"], r["Sr"]) == key], None, ax)
+        ax.set_title(f"{params.mixture_name(*key)}: the methods of measuring eq. (7)", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+    return True
 
 
 def main(argv=None):

@@ -9,8 +9,10 @@ DIRs hold chute results and theta-ramp results (.h5). Writes to FIGDIR:
   flow at the same slope (circles), and D(y) (grey, top axis), one panel per mixture (Fig. 2b);
 - fig3a.png: I_D(y) of each mixture against the quasi-monodisperse I(y) (Fig. 3a), with the
   central part (lib.rheology.central_part) shaded;
-- fig3b.png, friction_law.csv (the campaign method's law per mixture) and
-  friction_methods.csv (every method's): mu*(I_D) and the fits of eq. (7) (analysis/friction_law.py);
+- fig3b.png, friction_law.csv: mu*(I_D) and the fits of eq. (7), one law per mixture by the
+  campaign's method (lib.frictionmethods.CAMPAIGN; analysis/friction_law.py);
+- methods.png, friction_methods.csv: every method's points and fit, one panel per mixture
+  measured by ramps as well (docs/study.md, section 2);
 - collapse.png: I_D(y) / I_mono and I(y) / I_mono against D(y) over the central part of
   each mixture at --theta, the quasi-monodisperse I taken at the same pressure
   (lib.rheology.collapse): the paper's claim is I_D / I_mono = 1 whatever D;
@@ -377,8 +379,10 @@ def main(argv=None):
             w = csv.DictWriter(f, fieldnames=friction_law.FIELDS)
             w.writeheader()
             w.writerows(rows)
-    if pts:
-        friction_law.plot(pts, fits, os.path.join(a.out, "fig3b.png"))
+    law_pts = [p for p in pts if p[1] == frictionmethods.CAMPAIGN]
+    if law_pts:                         # Fig. 3b: every mixture's law by the campaign's method
+        friction_law.plot(law_pts, campaign, os.path.join(a.out, "fig3b.png"))
+    friction_law.plot_methods(pts, fits, os.path.join(a.out, "methods.png"))
     fig_phi_b(fits, os.path.join(a.out, "phi_b.png"))
     table(runs, fits, os.path.join(a.out, "paper_table.md"), a.theta, skipped)
     print(f"figures and table in {a.out}")

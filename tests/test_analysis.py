@@ -95,6 +95,7 @@ def test_paper_figures_and_table(tmp_path):
     for f in ("fig2b.png", "fig3a.png", "collapse.png", "fig3b.png", "friction_law.csv",
               "paper_table.md"):
         assert (out / f).exists(), f
+    assert not (out / "methods.png").exists()          # no ramp: no methods to compare
     table = (out / "paper_table.md").read_text()
     assert "| 2 | 0.25 |" in table and "| 4 | 0.75 |" in table
     assert "I_D agrees with mono" in table          # same I_D by construction
