@@ -4,14 +4,15 @@
 
 Each complete chute result whose flow is 'steady' gives one point (<I_D>, <mu*>) with its
 honest errors (lib.summary); each theta-ramp file gives one point per window, its errors
-scaled to the windows' scatter about the ramp's trend (lib.friction.window_errors). Points are
+scaled to the windows' scatter about the ramp's trend (lib.friction.window_errors; a ramp with
+too few windows to measure it is skipped with the reason). Points are
 grouped by mixture {Dr; Sr} (Sr = 0 is the quasi-monodisperse reference, whatever Dr says) and
 by method (lib/frictionmethods.py): 'c' the steady runs, 'a' the slow ramps, 'b' the fast
 up-down ramp pairs, 'ramp' ramps at any other rate. Every group with at least three points
 at two or more slopes is fitted with errors in both I_D and mu* (lib/friction.py, York's
-line: no regression dilution by the windows' scatter in I_D). Writes DIR/friction_law.csv (columns kind
-(the method), Dr, Sr, n, phi, phi_err, b, b_err, cov (of phi and b), chi2, dof) and
-DIR/friction_law.png.
+line: no regression dilution by the windows' scatter in I_D). Writes DIR/friction_law.csv
+(columns kind (the method), Dr, Sr, n, phi, phi_err, b, b_err, cov (of phi and b), chi2, dof)
+and DIR/friction_law.png.
 
 Runs that are not measured steady flows and campaign tables (summary.h5) are skipped with the
 reason. A file that is no readable result is reported in one line (file and reason), the
@@ -64,8 +65,12 @@ def load_points(paths, bad=None, costs=None):
                 attrs, ramp = inputs.read_ramp(path)
                 kind = frictionmethods.method_of("ramp", attrs) or "ramp"
                 # a window's errors understate its scatter: scaled to it (lib.friction)
-                errs = {q: friction.window_errors(ramp["theta"], ramp[q], ramp[q + "_err"])
-                        for q in ("I_D", "mu_star")}
+                try:
+                    errs = {q: friction.window_errors(ramp["theta"], ramp[q], ramp[q + "_err"])
+                            for q in ("I_D", "mu_star")}
+                except ValueError as err:
+                    print(f"skip {path}: {err}", file=sys.stderr)
+                    continue
                 for k in range(len(ramp["t"])):
                     pts.append((mixture(attrs), kind, ramp["theta"][k], ramp["I_D"][k],
                                 errs["I_D"][k], ramp["mu_star"][k], errs["mu_star"][k]))

@@ -176,6 +176,22 @@ def test_ramp_vs_steady_flags_a_lagging_ramp(tmp_path):
     assert all(r["z_I_D"] < -2 for r in rows)
 
 
+def test_friction_points_skip_a_ramp_too_short_to_measure_its_scatter(tmp_path, capsys):
+    from analysis import friction_law
+    theta = np.array([17.0, 17.1, 17.2])
+    pts = {k.split("/")[1]: np.zeros(3) for k in h5schema.RAMP_DATASETS}
+    pts.update(theta=theta, I_D=np.full(3, 0.04), I_D_err=np.full(3, 0.004),
+               mu_star=np.tan(np.radians(theta)), mu_star_err=np.full(3, 0.01))
+    attrs = dict(params.validate(params.defaults({"Sr": 0})), status="complete", ramp_rate=0.001)
+    h5schema.write_ramp(tmp_path / "short.h5", attrs, pts)
+    run, _ = bagnold_run(17)
+    h5schema.write_run(tmp_path / "s17.h5", run)
+    got = friction_law.load_points([str(tmp_path / "short.h5"), str(tmp_path / "s17.h5")])
+    assert [p[1] for p in got] == ["c"]                 # the steady point only
+    err = capsys.readouterr().err
+    assert "skip" in err and "short.h5" in err and "finite windows" in err
+
+
 def test_ramp_value_at_a_slope_follows_the_trend_and_widens_for_correlated_windows():
     from analysis.ramp_vs_steady import ramp_value_at
     from tests.test_rheology_stats import _ar1
