@@ -473,7 +473,7 @@ def cost_table(runs, ramps):
 
 def steadiness_of_ramps(runs, ramps):
     """{(mixture key, method): largest |z| of the method's ramp windows against the steady runs
-    of the mixture between THETA0 and THETA_TOP} (analysis/ramp_vs_steady.compare, of <I_D> and
+    of the mixture inside the ramp's range} (analysis/ramp_vs_steady.compare, of <I_D> and
     <mu*>); NaN where no steady run lies inside a ramp's range. ``runs``: [(path, Run)],
     ``ramps``: [(path, ramp attributes)]."""
     by_method, steady = {}, {}
@@ -481,10 +481,8 @@ def steadiness_of_ramps(runs, ramps):
         method = frictionmethods.method_of("ramp", a)
         if method:
             by_method.setdefault((friction_law.mixture(a), method), []).append(f)
-    for f, run in runs:
-        a = run.attrs
-        if frictionmethods.THETA0 - 1e-6 <= a["theta"] <= frictionmethods.THETA_TOP + 1e-6:
-            steady.setdefault(friction_law.mixture(a), []).append(f)
+    for f, run in runs:             # compare() keeps those inside each ramp's range
+        steady.setdefault(friction_law.mixture(run.attrs), []).append(f)
     out = {}
     for (key, method), paths in by_method.items():
         zs = [abs(r[q]) for p in paths for r in ramp_vs_steady.compare(p, steady.get(key, []))[1]

@@ -218,8 +218,7 @@ def choose(rows):
     judged = {k: m for k, m in full.items() if k not in beyond}
     note = ""
     if beyond:
-        names = ", ".join(params.mixture_name(*k) if isinstance(k, tuple) else str(k)
-                          for k in beyond)
+        names = ", ".join(params.mixture_name(*k) for k in beyond)
         note = f"; no method reaches the targets on {names} at the measured cost"
     if not judged:
         return None, (f"no method meets phi +- {TARGET['phi_err']:g}, b +- {TARGET['b_err']:g} "

@@ -98,28 +98,31 @@ def test_marginal_cost_leaves_out_the_common_start():
     assert fm.marginal_cost("c", {"c": [(18.0, 5.0, 1.0), (19.0, 7.0, 2.0)]}) == (7.0, 2.0)
 
 
+M, X = (2.0, 0.25), (3.0, 0.5)          # two mixtures' keys (Dr, Sr)
+
+
 def row(key, method, cost, phi_err=0.002, b_err=0.03, z=0.0):
     return dict(key=key, method=method, cost=cost, phi_err=phi_err, b_err=b_err, z_steady=z)
 
 
 def test_choose_the_cheapest_method_that_meets_the_targets_everywhere():
-    rows = [row("m", "a", 100), row("m", "b", 40), row("m", "c", 50),
-            row("x", "a", 100), row("x", "b", 40, b_err=0.09), row("x", "c", 50)]
+    rows = [row(M, "a", 100), row(M, "b", 40), row(M, "c", 50),
+            row(X, "a", 100), row(X, "b", 40, b_err=0.09), row(X, "c", 50)]
     assert fm.choose(rows)[0] == "c"                 # b misses b's target on x
-    rows[4] = row("x", "b", 40, z=2.5)
+    rows[4] = row(X, "b", 40, z=2.5)
     assert fm.choose(rows)[0] == "c"                 # b's ramps lag behind the steady runs on x
-    rows[4] = row("x", "b", 40)
+    rows[4] = row(X, "b", 40)
     assert fm.choose(rows)[0] == "b"
-    rows[5] = row("x", "c", 50, z=9.0)               # c is the steady reference: no z test
+    rows[5] = row(X, "c", 50, z=9.0)               # c is the steady reference: no z test
     assert fm.choose(rows)[0] == "b"
     assert fm.choose(rows[:2])[0] is None            # no mixture with all three
-    bad = [row("m", m, 1, phi_err=0.01) for m in "abc"]
+    bad = [row(M, m, 1, phi_err=0.01) for m in "abc"]
     best, why = fm.choose(bad)
     assert best is None and "no method meets" in why and "Dr 0 Sr 0" not in why
     # a mixture no method measures to the targets does not vote, and is named
     best, why = fm.choose(rows + [dict(r, key=(8.0, 0.75)) for r in bad])
     assert best == "b" and "no method reaches the targets on Dr 8 Sr 0.75" in why
-    rows[4] = row("x", "b", 40, b_err=0.09)
+    rows[4] = row(X, "b", 40, b_err=0.09)
     assert fm.choose(rows + [dict(r, key=(8.0, 0.75)) for r in bad])[0] == "c"
 
 
