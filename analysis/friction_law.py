@@ -38,6 +38,7 @@ FIELDS = ("kind", "Dr", "Sr", "n", "phi", "phi_err", "b", "b_err", "cov", "chi2"
 #: the groups fitted, in this order: the methods of lib/frictionmethods.py, then other ramps
 KINDS = tuple(frictionmethods.METHODS) + ("ramp",)
 STEADY = "c"                    #: the kind of a steady run's point
+LOST = frictionmethods.LOST     #: the cost kind of a chute run that gave no point
 #: legend names of the kinds
 KIND_NAMES = {"c": "steady", "a": "slow ramp", "b": "ramp pair", "ramp": "ramp"}
 
@@ -53,7 +54,8 @@ def load_points(paths, bad=None, costs=None):
     the latter also appended to the list ``bad`` if given. ``costs``, a dict if given, gets
     {(key, kind): [(theta, wall time in s, work in s), ...]} of the results used, the work
     being the particle-steps it took at the unloaded rate of one core (lib.batch.job_cost,
-    ramp_cost): a cost that does not depend on how loaded the machine was."""
+    ramp_cost): a cost that does not depend on how loaded the machine was; chute runs that
+    gave no point (failed, unsteady) under the kind LOST: they were paid for all the same."""
     pts, bad = [], ([] if bad is None else bad)
     for path in paths:
         try:
@@ -89,12 +91,12 @@ def load_points(paths, bad=None, costs=None):
         why = aggregate.why_unusable(a, run.profiles is not None)
         if why:
             print(f"skip {path}: {why}", file=sys.stderr)
-            continue
-        fs = summary.of(run)
-        pts.append((mixture(a), STEADY, a["theta"], fs["I_D"], fs["I_D_err"], fs["mu_star"],
-                    fs["mu_star_err"]))
-        if costs is not None:
-            costs.setdefault((mixture(a), STEADY), []).append(
+        else:
+            fs = summary.of(run)
+            pts.append((mixture(a), STEADY, a["theta"], fs["I_D"], fs["I_D_err"],
+                        fs["mu_star"], fs["mu_star_err"]))
+        if costs is not None and np.isfinite(float(a.get("t_reached", np.nan))):
+            costs.setdefault((mixture(a), LOST if why else STEADY), []).append(
                 (float(a["theta"]), float(a.get("wall_time", np.nan)),
                  batch.job_cost(params.defaults(dict(a, tEnd=a["t_reached"])))[2]))
     return pts

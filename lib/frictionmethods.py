@@ -28,7 +28,7 @@ import os
 from lib import params
 
 __all__ = ["THETA0", "THETA_TOP", "SLOPES", "RATE_SLOW", "RATE_FAST", "STEADY_STOP", "CAMPAIGN",
-           "TARGET", "METHODS", "Job", "law_slopes", "plan", "is_start_slope", "ramp_name",
+           "TARGET", "LOST", "METHODS", "Job", "law_slopes", "plan", "is_start_slope", "ramp_name",
            "method_of", "marginal_cost", "meets", "choose"]
 
 THETA0 = 17.0               #: deg, the campaign's slope: every method starts from its steady state
@@ -43,6 +43,8 @@ STEADY_STOP = {"precision": 0.03, "tEnd": 1500.0}
 #: the method the campaign measures every mixture's law with (campaigns/reproduce): the
 #: cheapest that met the targets on the comparison's scenes, docs/study.md "friction-law methods"
 CAMPAIGN = "c"
+#: the cost kind of a method-c run that gave no point (failed or unsteady): :func:`marginal_cost`
+LOST = "lost"
 #: one-standard-error targets of a mixture's law (issue 11)
 TARGET = {"phi_err": 0.005, "b_err": 0.08}
 
@@ -173,15 +175,17 @@ def marginal_cost(method, spent):
 
     ``spent`` is {kind: [(slope or ramp start in deg, wall time in s, work in s), ...]} of the
     mixture's results (analysis/friction_law.load_points' ``costs``; work: particle-steps at
-    the unloaded rate, independent of the machine's load). Method c: its steady runs other than
-    those at the mixture's lowest slope (its profile run and replicas, which every method
-    starts from); a and b: their ramps, b also its down leg's start, the steady run at the
-    mixture's top slope (the highest steady one; shared with c when both are measured).
+    the unloaded rate, independent of the machine's load; kind LOST: the chute runs that gave
+    no point, failed or unsteady). Method c: its runs other than those at the mixture's lowest
+    slope (its profile run and replicas, which every method starts from), the lost ones
+    included (Dr 8 Sr 3/4's failed 21 deg run is what found its range); a and b: their ramps,
+    b also its down leg's start, the steady run at the mixture's top slope (the highest steady
+    one; shared with c when both are measured).
     """
     steady = spent.get("c", [])
     start = min((e[0] for e in steady), default=THETA0)
     if method == "c":
-        mine = [e for e in steady if e[0] > start + 1e-6]
+        mine = [e for e in steady + list(spent.get(LOST, [])) if e[0] > start + 1e-6]
     else:
         mine = list(spent.get(method, []))
         if method == "b":

@@ -96,6 +96,10 @@ def test_marginal_cost_leaves_out_the_common_start():
     assert fm.marginal_cost("a", spent) == (1200.0, 120.0)
     assert fm.marginal_cost("b", spent) == (850.0, 85.0)          # and its 21 deg start
     assert fm.marginal_cost("c", {"c": [(18.0, 5.0, 1.0), (19.0, 7.0, 2.0)]}) == (7.0, 2.0)
+    # a run that gave no point was paid for by c, and is no top for b's down leg
+    spent[fm.LOST] = [(23.0, 100.0, 10.0)]
+    assert fm.marginal_cost("c", spent) == (800.0, 80.0)
+    assert fm.marginal_cost("b", spent) == (850.0, 85.0)
 
 
 M, X = (2.0, 0.25), (3.0, 0.5)          # two mixtures' keys (Dr, Sr)
