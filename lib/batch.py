@@ -15,7 +15,7 @@ import os
 from . import contact, params
 
 __all__ = ["read_table", "job_params", "job_name", "write_table", "differing_params", "job_cost",
-           "ramp_cost", "RATE"]
+           "cost_left", "ramp_cost", "RATE"]
 
 #: particle-steps per second of one core (3.0e6: measured at the default contacts and step on
 #: the development machine with the other core busy, single-threaded YADE 2023.02a, including
@@ -153,6 +153,13 @@ def job_cost(p, rate=RATE):
     cal = contact.calibrate(p["e"], p["kn"], p["ktkn"], p["dtFrac"], p["Dr"])
     steps = p["tEnd"] / cal.dt
     return n_s + n_l, steps, (n_s + n_l) * steps / rate
+
+
+def cost_left(p, path, rate=RATE):
+    """Seconds on one core still to pay for the chute job ``p`` whose result is ``path``:
+    :func:`job_cost` less the share its checkpoint has done (lib.sitting.left_fraction)."""
+    from . import h5schema, sitting
+    return job_cost(p, rate)[2] * sitting.left_fraction(h5schema.checkpoint_time(path), p["tEnd"])
 
 
 def ramp_cost(p, rate_deg, theta_end, rate=RATE):

@@ -218,6 +218,16 @@ def checkpoint_sidecar(path):
     return result_stem(path) + ".ckpt.npz"
 
 
+def checkpoint_time(path):
+    """t (t0) reached by the checkpoint of the unfinished run whose result is ``path`` (the
+    last time-series sample of its sidecar), None if it has no readable checkpoint."""
+    try:
+        with np.load(checkpoint_sidecar(path)) as z:
+            return float(z["ts_t"][-1])
+    except (OSError, KeyError, ValueError, IndexError):
+        return None
+
+
 def write_run(path, run: Run, overwrite=False):
     """Write ``run`` atomically: to a temporary file in the same directory, then os.replace.
 

@@ -183,3 +183,12 @@ def test_campaigns_friction_plans_from_a_table_and_refuses_a_bad_source(tmp_path
     assert "5 jobs: 0 complete, 4 to run" in res.stdout
     assert "-theta18-" in res.stdout and "ramp+0.005-to19" in res.stdout
     assert "to21" not in res.stdout
+    # with a deadline nothing starts that cannot end by it, nor what waits on such a job
+    res = friction(src, "--methods", "abc", "--until", "+0.1")
+    assert res.returncode == 0, res.stderr
+    assert "start " not in res.stdout
+    assert "left for the next sitting: chute-Dr4-Sr0.75-theta19" in res.stdout
+    assert "left for the next sitting: ramps/" in res.stdout and "(after " in res.stdout
+    assert "job(s) left for the next sitting" in res.stdout
+    res = friction(src, "--until", "7 pm")
+    assert res.returncode == 2 and "--until='7 pm'" in res.stderr

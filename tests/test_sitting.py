@@ -1,0 +1,80 @@
+"""What fits in a sitting (lib/sitting.py) and the drivers' --until: jobs that cannot end by
+the deadline are not started, jobs still running at it checkpoint and stop."""
+import datetime
+import os
+import subprocess
+
+import numpy as np
+import pytest
+
+from lib import batch, h5schema, params, sitting
+from tests.conftest import ROOT
+
+RUN = os.path.join(ROOT, "campaigns", "run")
+NOW = datetime.datetime(2026, 12, 15, 10, 0).timestamp()
+
+
+def test_parse_until_forms():
+    assert sitting.parse_until("11:30", NOW) == NOW + 90 * 60
+    assert sitting.parse_until("09:00", NOW) == NOW + 23 * 3600       # passed: tomorrow's
+    assert sitting.parse_until("+45", NOW) == NOW + 45 * 60
+    assert sitting.parse_until(f"@{NOW - 5:.0f}", NOW) == NOW - 5     # as given, even if past
+    for bad in ("25:00", "noon", "+0", "+-3", "11:30:00", ""):
+        with pytest.raises(ValueError, match="--until"):
+            sitting.parse_until(bad, NOW)
+
+
+def test_fit_in_sitting_keeps_order_and_lets_short_jobs_fill_in():
+    # two cores, 60 min: 40 + 30 run at once; 25 after the 30 (ends at 55); 30 would end at 70
+    assert sitting.fit_in_sitting([2400, 1800, 1500, 1800, 300], 2, 3600) == [
+        True, True, True, False, True]
+    assert sitting.fit_in_sitting([3601], 4, 3600) == [False]
+    assert sitting.fit_in_sitting([], 2, 10) == []
+    assert sitting.fit_in_sitting([10, 10], 1, -1) == [False, False]  # the deadline has passed
+    with pytest.raises(ValueError):
+        sitting.fit_in_sitting([1], 0, 10)
+
+
+def test_cost_left_subtracts_a_checkpoint(tmp_path):
+    p = params.validate({"Dr": 2.0, "Sr": 0.5, "tEnd": 400.0, "detectSteady": 0})
+    out = tmp_path / "r.h5"
+    full = batch.job_cost(p)[2]
+    assert batch.cost_left(p, out) == full                               # no checkpoint
+    np.savez(h5schema.checkpoint_sidecar(out), ts_t=np.array([0.5, 100.0]))
+    assert h5schema.checkpoint_time(out) == 100.0
+    assert batch.cost_left(p, out) == pytest.approx(0.75 * full)
+    assert sitting.left_fraction(500.0, 400.0) == 0.0 and sitting.left_fraction(None, 400.0) == 1.0
+
+
+def campaign(table, out, *extra):
+    return subprocess.run(["/usr/bin/python3", RUN, str(table), "--out", str(out), *extra],
+                          capture_output=True, text=True, timeout=600, cwd=ROOT)
+
+
+def test_run_until_leaves_what_cannot_end_and_refuses_a_bad_deadline(tmp_path):
+    t = tmp_path / "t.table"
+    t.write_text("Dr Sr theta H detectSteady tEnd tAvg\n2 0.5 20 10 0 50 10\n2 0.5 20 30 0 3000 100\n")
+    res = campaign(t, tmp_path / "o", "--until", "+10", "--dry-run")
+    assert res.returncode == 0, res.stderr
+    assert "would run chute-Dr2-Sr0.5-theta20-H10" in res.stdout
+    assert "left for the next sitting: chute-Dr2-Sr0.5-theta20-H30" in res.stdout
+    bad = campaign(t, tmp_path / "o", "--until", "24:61")
+    assert bad.returncode != 0 and "--until='24:61'" in bad.stderr
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.yade
+def test_run_until_checkpoints_the_running_job_at_the_deadline(tmp_path):
+    # an estimate made tiny by the rate, a run that outlasts the 20 s deadline
+    t = tmp_path / "t.table"
+    t.write_text("Sr H L theta detectSteady tEnd tAvg kn ckptEvery\n"
+                 "0 8 20 20 0 400 20 2e4 1e9\n")
+    out = tmp_path / "o"
+    res = campaign(t, out, "--until", f"+{20 / 60}", "--rate", "1e12", "--jobs", "1")
+    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
+    assert "reached: SIGTERM" in res.stdout and "stopped at the deadline with a checkpoint" in res.stdout
+    sidecars = list(out.glob("*.ckpt.npz"))
+    assert len(sidecars) == 1 and not list(out.glob("*.h5")), os.listdir(out)
+    result = str(sidecars[0])[:-len(".ckpt.npz")] + ".h5"
+    assert h5schema.checkpoint_time(result) > 0
+    assert not any(f.endswith(".lock") for f in os.listdir(out))
