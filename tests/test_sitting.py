@@ -2,7 +2,9 @@
 the deadline are not started, jobs still running at it checkpoint and stop."""
 import datetime
 import os
+import signal
 import subprocess
+import time
 
 import numpy as np
 import pytest
@@ -78,3 +80,26 @@ def test_run_until_checkpoints_the_running_job_at_the_deadline(tmp_path):
     result = str(sidecars[0])[:-len(".ckpt.npz")] + ".h5"
     assert h5schema.checkpoint_time(result) > 0
     assert not any(f.endswith(".lock") for f in os.listdir(out))
+
+
+@pytest.mark.yade
+def test_run_interrupted_passes_sigterm_on_to_its_jobs(tmp_path):
+    # the jobs run in their own process group: a SIGTERM to campaigns/run must reach them
+    t = tmp_path / "t.table"
+    t.write_text("Sr H L theta detectSteady tEnd tAvg kn ckptEvery\n"
+                 "0 8 20 20 0 400 20 2e4 1e9\n")
+    out = tmp_path / "o"
+    proc = subprocess.Popen(["/usr/bin/python3", RUN, str(t), "--out", str(out), "--jobs", "1"],
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 300
+    while time.time() < deadline and not list(out.glob("logs/*.log")):
+        time.sleep(0.5)
+    log = next(out.glob("logs/*.log"))
+    while time.time() < deadline and "t=" not in log.read_text():
+        time.sleep(0.5)
+    proc.send_signal(signal.SIGTERM)
+    stdout, stderr = proc.communicate(timeout=300)
+    assert proc.returncode == 4, stdout[-2000:] + stderr[-2000:]
+    assert "interrupted: SIGTERM to the running jobs" in stderr
+    assert len(list(out.glob("*.ckpt.npz"))) == 1 and not list(out.glob("*.h5"))
+    assert "SIGTERM" in log.read_text()
