@@ -11,8 +11,8 @@ import pytest
 
 from lib import batch, h5schema, params, sitting
 from tests.conftest import ROOT
+from tests.test_campaign import RUN, campaign
 
-RUN = os.path.join(ROOT, "campaigns", "run")
 NOW = datetime.datetime(2026, 12, 15, 10, 0).timestamp()
 
 
@@ -48,11 +48,6 @@ def test_cost_left_subtracts_a_checkpoint(tmp_path):
     assert sitting.left_fraction(500.0, 400.0) == 0.0 and sitting.left_fraction(None, 400.0) == 1.0
 
 
-def campaign(table, out, *extra):
-    return subprocess.run(["/usr/bin/python3", RUN, str(table), "--out", str(out), *extra],
-                          capture_output=True, text=True, timeout=600, cwd=ROOT)
-
-
 def test_run_until_leaves_what_cannot_end_and_refuses_a_bad_deadline(tmp_path):
     t = tmp_path / "t.table"
     t.write_text("Dr Sr theta H detectSteady tEnd tAvg\n2 0.5 20 10 0 50 10\n2 0.5 20 30 0 3000 100\n")
@@ -65,13 +60,18 @@ def test_run_until_leaves_what_cannot_end_and_refuses_a_bad_deadline(tmp_path):
     assert not (tmp_path / "o").exists()
 
 
-@pytest.mark.yade
-def test_run_until_checkpoints_the_running_job_at_the_deadline(tmp_path):
-    # an estimate made tiny by the rate, a run that outlasts the 20 s deadline
+def long_job(tmp_path):
+    """(table, results folder) of one small chute job that runs for minutes."""
     t = tmp_path / "t.table"
     t.write_text("Sr H L theta detectSteady tEnd tAvg kn ckptEvery\n"
                  "0 8 20 20 0 400 20 2e4 1e9\n")
-    out = tmp_path / "o"
+    return t, tmp_path / "o"
+
+
+@pytest.mark.yade
+def test_run_until_checkpoints_the_running_job_at_the_deadline(tmp_path):
+    # an estimate made tiny by the rate, a run that outlasts the 20 s deadline
+    t, out = long_job(tmp_path)
     res = campaign(t, out, "--until", f"+{20 / 60}", "--rate", "1e12", "--jobs", "1")
     assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
     assert "reached: SIGTERM" in res.stdout and "stopped at the deadline with a checkpoint" in res.stdout
@@ -85,10 +85,7 @@ def test_run_until_checkpoints_the_running_job_at_the_deadline(tmp_path):
 @pytest.mark.yade
 def test_run_interrupted_passes_sigterm_on_to_its_jobs(tmp_path):
     # the jobs run in their own process group: a SIGTERM to campaigns/run must reach them
-    t = tmp_path / "t.table"
-    t.write_text("Sr H L theta detectSteady tEnd tAvg kn ckptEvery\n"
-                 "0 8 20 20 0 400 20 2e4 1e9\n")
-    out = tmp_path / "o"
+    t, out = long_job(tmp_path)
     proc = subprocess.Popen(["/usr/bin/python3", RUN, str(t), "--out", str(out), "--jobs", "1"],
                             cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 300
