@@ -26,7 +26,7 @@ sys.path.insert(0, ROOT)
 from analysis import friction_law, paper_figures, ramp_vs_steady  # noqa: E402
 import numpy as np  # noqa: E402
 
-from lib import (aggregate, claims, errors, frictionmethods, h5schema, params, replicas, results,  # noqa: E402
+from lib import (aggregate, batch, claims, errors, frictionmethods, h5schema, params, replicas, results,  # noqa: E402
                  rheology, stats, summary)
 from lib import scene as scene_lib  # noqa: E402
 
@@ -468,6 +468,19 @@ def cost_table(runs, ramps):
         lines.append(f"| {part} | {len(parts[part])} | {np.nansum(parts[part]) / 3600:.2f} |")
     total = sum(np.nansum(v) for v in parts.values()) / 3600
     lines.append(f"| **all** | {sum(len(v) for v in parts.values())} | **{total:.2f}** |")
+    # how far the cost model of --until and campaigns/estimate is from these jobs' wall time
+    ratio = [float(run.attrs["wall_time"]) / batch.job_cost(params.defaults(run.attrs))[2]
+             for _, run in runs if np.isfinite(float(run.attrs.get("wall_time", math.nan)))]
+    if ratio:
+        q1, q2, q3 = np.percentile(ratio, [25, 50, 75])
+        lines += ["", f"Against the cost model (`lib.batch.job_cost`: the tEnd cap at the unloaded "
+                      f"{batch.RATE / 1e6:.1f}e6 particle-steps per second of `lib.batch.RATE`, "
+                      f"which `campaigns/estimate` and `--until` use), the {len(ratio)} chute "
+                      f"runs took {q2:.2f} times their estimate (median; quartiles {q1:.2f}–"
+                      f"{q3:.2f}): most stop before the cap, but the machine ran slower than "
+                      f"unloaded. For three jobs in four to end before an `--until` deadline "
+                      f"on a machine as loaded, give the drivers `--rate "
+                      f"{batch.RATE / q3 / 1e6:.1f}e6`."]
     return "\n".join(lines)
 
 
