@@ -45,6 +45,23 @@ def hold_lock(out):
     _HELD.append((path, f))
 
 
+def lock_held(out):
+    """True if another process holds the lock on ``out``.lock (a run of ``out`` is going on,
+    on this machine); a lock file left without a holder is not held."""
+    path = out + ".lock"
+    try:
+        f = open(path, "r")
+    except FileNotFoundError:
+        return False
+    with f:
+        try:
+            fcntl.flock(f, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return True
+        fcntl.flock(f, fcntl.LOCK_UN)
+    return False
+
+
 def release_lock(out):
     """Remove and unlock ``out``.lock if this process holds it (no-op otherwise)."""
     path = out + ".lock"

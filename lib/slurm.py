@@ -371,15 +371,16 @@ EXIT_MEANING = {2: "refused before it started (exit 2)", 3: "numerically broken 
 
 
 def classify(result_status, queued, exit_record=None, submitted=True, checkpoint=False,
-             accounting=None, log=None):
+             accounting=None, log=None, here=(False, None)):
     """One row's status line (without its name).
 
     ``result_status``: the result file's status attribute (None if there is none);
     ``queued``: (state, reason) from squeue or None; ``exit_record``: the task's last exit
     record (:func:`parse_exit_record`) or None; ``submitted``: whether a task was ever
     submitted for it; ``checkpoint``: whether its checkpoint exists; ``accounting``: (state,
-    exit code) from sacct if known; ``log``: its log file, named in failure lines.
-    A complete result wins; then the queue (a failed or absent result of a row that is queued
+    exit code) from sacct if known; ``log``: its log file, named in failure lines; ``here``:
+    (whether a process of this machine holds the run's lock, the time its checkpoint reached
+    in t0 or None), for rows never submitted (a yade-batch directory). A complete result wins; then the queue (a failed or absent result of a row that is queued
     again is being retried); then what the result, the exit record or sacct say.
     """
     where = f" (log {log})" if log else ""
@@ -393,9 +394,12 @@ def classify(result_status, queued, exit_record=None, submitted=True, checkpoint
         return f"pending{why}" if state != "SUSPENDED" else "pending (suspended)"
     if result_status is not None:
         return result_status if result_status.startswith("failed") else f"failed: {result_status}"
-    if not submitted:
-        # e.g. a yade-batch directory's row whose run was interrupted
-        return ("failed: interrupted, checkpoint kept: running the table again resumes it"
+    if not submitted:           # a yade-batch directory's row: running here, or paused
+        running, t_ckpt = here
+        at = f" at t = {t_ckpt:.0f} t0" if t_ckpt is not None else ""
+        if running:
+            return f"running on this machine (last checkpoint{at or ': none yet'})"
+        return (f"checkpointed{at}: running the table again on this machine resumes it"
                 if checkpoint else "not submitted")
     kept = "; checkpoint kept: submitting again resumes it" if checkpoint else ""
     if exit_record is not None:
@@ -599,14 +603,17 @@ def record_submission(out, stamp, all_names, pending, ids, table):
     return rec
 
 
-def campaign_status(out, names=None, jobs=None, result_status=None, accounting=sacct_states):
+def campaign_status(out, names=None, jobs=None, result_status=None, accounting=sacct_states,
+                    here=None):
     """[(label, status line)] of every row of campaign directory ``out`` and then of its
     latest submission's ramp and figures jobs, and whether anything failed.
 
     ``names``: the rows (default: the submission record's, else the result files in ``out``);
     ``jobs``: the queue (:func:`queue`; None when the scheduler cannot be reached: files only);
     ``result_status(path)``: a result file's status attribute or None (campaigns/status passes
-    the h5schema reader; lib.slurm itself reads no HDF5)."""
+    the h5schema reader; lib.slurm itself reads no HDF5); ``here(path)``: (whether a run of
+    that result is going on on this machine, its checkpoint's time or None) (:func:`classify`).
+    """
     record = read_record(out)
     if names is None:
         names = record["rows"] or sorted(
@@ -629,7 +636,8 @@ def campaign_status(out, names=None, jobs=None, result_status=None, accounting=s
         ckpt = os.path.exists(os.path.join(out, name + ".ckpt.npz"))
         line = classify(st, queue_of.get(name), exits.get(name), submitted=name in tids,
                         checkpoint=ckpt, accounting=acct.get(tids.get(name)),
-                        log=os.path.join(out, "logs", name + ".log"))
+                        log=os.path.join(out, "logs", name + ".log"),
+                        here=here(path) if here and name not in tids else (False, None))
         if line == "not submitted" and st is None and jobs is None and name in tids:
             line = "unknown (the scheduler cannot be reached)"
         failed |= line.startswith("failed")

@@ -107,6 +107,10 @@ def test_parse_jobcomp_and_exit_records():
     (dict(result_status="failed: overlap 0.3 > overlapMax", queued=None),
      "failed: overlap 0.3 > overlapMax"),
     (dict(result_status=None, queued=None, submitted=False), "not submitted"),
+    (dict(result_status=None, queued=None, submitted=False, checkpoint=True, here=(True, 600.0)),
+     "running on this machine (last checkpoint at t = 600 t0)"),
+    (dict(result_status=None, queued=None, submitted=False, checkpoint=True, here=(False, 520.0)),
+     "checkpointed at t = 520 t0: running the table again"),
     (dict(result_status=None, queued=None, exit_record={"exit": 2}), "failed: refused"),
     (dict(result_status=None, queued=None, exit_record={"exit": 4}, checkpoint=True),
      "failed: interrupted with a checkpoint and not requeued"),
@@ -504,3 +508,25 @@ def test_a_queued_row_is_left_alone_when_submitting_again(tmp_path):
     got = dict(ln.split(None, 1) for ln in st.stdout.strip().splitlines())
     assert got[names[0]] == "running" and got[names[1]].startswith("failed: the task ended")
     assert st.returncode == 1
+
+
+def test_lock_held_sees_a_live_holder_only(tmp_path):
+    import subprocess
+    import sys
+    from lib import runcontrol
+    out = str(tmp_path / "r.h5")
+    assert not runcontrol.lock_held(out)                       # no lock file
+    open(out + ".lock", "w").close()
+    assert not runcontrol.lock_held(out)                       # left behind, no holder
+    holder = subprocess.Popen([sys.executable, "-c", (
+        "import sys, time; sys.path.insert(0, sys.argv[2]); from lib import runcontrol; "
+        "runcontrol.hold_lock(sys.argv[1]); print('held', flush=True); time.sleep(60)"),
+        out, os.path.dirname(os.path.dirname(os.path.abspath(__file__)))],
+        stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        assert runcontrol.lock_held(out)
+    finally:
+        holder.kill()
+        holder.wait()
+    assert not runcontrol.lock_held(out)
