@@ -116,11 +116,23 @@ def comparable(keys, runs, theta):
 
 
 def _finish(fig, panels, path, title):
+    used = {id(ax) for ax, _, _ in panels}
+    first = {}                  # the leftmost panel of each row carries the y label
     for ax, _, _ in panels:
-        if ax.get_subplotspec().is_first_col():
-            ax.set_ylabel(r"$y/d_s$")
+        spec = ax.get_subplotspec()
+        row, col = spec.rowspan.start, spec.colspan.start
+        if row not in first or col < first[row][0]:
+            first[row] = (col, ax)
+    for _, ax in first.values():
+        ax.set_ylabel(r"$y/d_s$")
+        ax.tick_params(labelleft=True)
+    for ax in fig.axes:
+        if id(ax) not in used and not ax.lines and ax.get_subplotspec() is not None:
+            ax.set_axis_off()       # a slot of the D_r x S_r grid without a steady result
+            ax.text(0.5, 0.5, "no steady result yet", ha="center", va="center", color="0.5",
+                    fontsize=8, transform=ax.transAxes)
     fig.suptitle(title)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.98))
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
@@ -201,7 +213,7 @@ def fig2b(runs, path, theta):
         top.plot(rheology.mean_diameter(pr.nu_s, pr.nu_l, key[0]), pr.y, color="0.6")
         top.set_xlim(0.5, key[0] + 0.5)
         top.set_xlabel(r"$\mathcal{D}$", color="0.5")
-        ax.set_title(_panel_title(key, run, theta), fontsize=9)
+        top.set_title(_panel_title(key, run, theta), fontsize=9)   # above the twin's axis
         ax.set_xlabel(r"$V=v_x/\sqrt{gd_s}$")
     if panels:
         _finish(fig, panels, path, f"Fig. 2b: velocity profiles at theta={theta:g} deg "
@@ -211,20 +223,24 @@ def fig2b(runs, path, theta):
 def fig3a(runs, path, theta):
     mono = runs.get((1.0, 0.0))
     fig, panels = _panels(runs)
+    def inside(pr, values):
+        """``values`` per bin, NaN above the flow height (no pressure to divide by there)."""
+        return np.where(pr.y <= rheology.flow_height(pr.edges, pr.nu)[0], values, np.nan)
+
     for ax, key, run in panels:
         pr = run.profiles
         loc = rheology.local_rheology(pr.y, pr.nu_s, pr.nu_l, pr.vx, pr.sigma, key[0])
-        ax.plot(loc["I_D"], pr.y, "-", color="k", label=r"$I_\mathcal{D}$")
-        ax.plot(loc["I"], pr.y, ":", color="tab:blue", label="$I$")
+        ax.plot(inside(pr, loc["I_D"]), pr.y, "-", color="k", label=r"$I_\mathcal{D}$")
+        ax.plot(inside(pr, loc["I"]), pr.y, ":", color="tab:blue", label="$I$")
         if mono is not None:
             m = mono.profiles
             lm = rheology.local_rheology(m.y, m.nu_s, m.nu_l, m.vx, m.sigma, 1.0)
-            ax.plot(lm["I"], m.y, "o", mfc="none", color="k", ms=3, label="mono")
+            ax.plot(inside(m, lm["I"]), m.y, "o", mfc="none", color="k", ms=3, label="mono")
         central = rheology.central_part(pr)[2]
         if central.any():
             ax.axhspan(pr.edges[:-1][central].min(), pr.edges[1:][central].max(),
                        color="tab:orange", alpha=0.1)
-        ax.set_xlim(0, 0.6)
+        ax.set_xlim(0, 0.3)
         ax.set_title(_panel_title(key, run, theta), fontsize=9)
         ax.set_xlabel("inertial number")
     if panels:
