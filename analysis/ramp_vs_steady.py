@@ -79,6 +79,26 @@ def compare(ramp_path, steady_paths, dtheta=0.5, bad=None):
     return ra, rows
 
 
+def per_slope(rows):
+    """``rows`` of :func:`compare` merged by slope: the steady runs at one slope (replicas) are
+    one measurement of it, their inverse-variance mean and its error, compared once with the
+    ramp's value there (the same for all of them); z recomputed. Each replica compared with
+    that one ramp value would count the ramp's error as many times."""
+    out = []
+    for theta in sorted({r["theta"] for r in rows}):
+        same = [r for r in rows if r["theta"] == theta]
+        row = dict(same[0], n_steady=len(same))
+        for q in ("I_D", "mu_star"):
+            v = np.array([r[f"steady_{q}"] for r in same])
+            w = 1.0 / np.array([r[f"steady_{q}_err"] for r in same]) ** 2
+            row[f"steady_{q}"] = float(np.sum(w * v) / np.sum(w))
+            row[f"steady_{q}_err"] = float(1.0 / np.sqrt(np.sum(w)))
+            row[f"z_{q}"] = (row[f"ramp_{q}"] - row[f"steady_{q}"]) / np.hypot(
+                row[f"ramp_{q}_err"], row[f"steady_{q}_err"])
+        out.append(row)
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("ramp")

@@ -487,7 +487,8 @@ def cost_table(runs, ramps):
 def steadiness_of_ramps(runs, ramps):
     """{(mixture key, method): largest |z| of the method's ramp windows against the steady runs
     of the mixture inside the ramp's range} (analysis/ramp_vs_steady.compare, of <I_D> and
-    <mu*>); NaN where no steady run lies inside a ramp's range. ``runs``: [(path, Run)],
+    <mu*>, the replicas at one slope as one measurement: per_slope); NaN where no steady run
+    lies inside a ramp's range. ``runs``: [(path, Run)],
     ``ramps``: [(path, ramp attributes)]."""
     by_method, steady = {}, {}
     for f, a in ramps:
@@ -498,7 +499,8 @@ def steadiness_of_ramps(runs, ramps):
         steady.setdefault(friction_law.mixture(run.attrs), []).append(f)
     out = {}
     for (key, method), paths in by_method.items():
-        zs = [abs(r[q]) for p in paths for r in ramp_vs_steady.compare(p, steady.get(key, []))[1]
+        zs = [abs(r[q]) for p in paths
+              for r in ramp_vs_steady.per_slope(ramp_vs_steady.compare(p, steady.get(key, []))[1])
               for q in ("z_I_D", "z_mu_star")]
         out[(key, method)] = max(zs) if zs else math.nan
     return out
