@@ -14,7 +14,7 @@ import os
 
 from . import contact, params
 
-__all__ = ["read_table", "job_params", "job_name", "write_table", "differing_params", "job_cost",
+__all__ = ["read_table", "job_params", "job_name", "result_name", "write_table", "differing_params", "job_cost",
            "cost_left", "ramp_cost", "RATE"]
 
 #: particle-steps per second of one core (3.0e6: measured at the default contacts and step on
@@ -114,6 +114,13 @@ def job_name(row, p):
             raise params.ParamError(f"description={name!r} may hold only letters, digits, -_.+")
         return name
     return os.path.basename(params.default_out(p))[:-3]
+
+
+def result_name(p):
+    """The result file name (``<name>.h5``) campaigns/run gives a row of parameter values
+    ``p`` (a job's ``params``): :func:`job_name` of the row written out."""
+    row = {k: repr(v) for k, v in p.items()}
+    return job_name(row, job_params(row)) + ".h5"
 
 
 def write_table(path, rows):

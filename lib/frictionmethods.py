@@ -28,7 +28,7 @@ import os
 from lib import params
 
 __all__ = ["THETA0", "THETA_TOP", "SLOPES", "RATE_SLOW", "RATE_FAST", "STEADY_STOP", "CAMPAIGN",
-           "TARGET", "LOST", "METHODS", "Job", "law_slopes", "plan", "is_start_slope", "ramp_name",
+           "TARGET", "LOST", "METHODS", "Job", "law_slopes", "plan", "plan_folder", "is_start_slope", "ramp_name",
            "method_of", "marginal_cost", "meets", "choose"]
 
 THETA0 = 17.0               #: deg, the campaign's slope: every method starts from its steady state
@@ -150,6 +150,19 @@ def plan(source, source_params, run_name, methods="abc", unsteady=lambda name: F
     if "a" in methods:
         jobs.append(Job("a", "ramp", dict(source=source, rate=RATE_SLOW, thetaEnd=top),
                         "ramps/" + ramp_name(source, RATE_SLOW, top), (src_name, top_run)))
+    return jobs
+
+
+def plan_folder(sources, directory, methods, run_name, unsteady):
+    """Every job of ``methods`` for ``sources`` [(path, attributes)] of the results folder
+    ``directory``, each mixture's slopes narrowed where its finished method-c runs there are
+    not steady (:func:`plan`; ``unsteady(path) -> bool``, lib.results.ended_unsteady):
+    campaigns/friction re-plans with it after every job, campaigns/estimate counts what is
+    left with it."""
+    jobs = []
+    for src, attrs in sources:
+        jobs += plan(src, attrs, run_name, methods,
+                     unsteady=lambda name: unsteady(os.path.join(directory, name)))
     return jobs
 
 

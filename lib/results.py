@@ -22,8 +22,8 @@ import numpy as np
 from . import h5schema, inputs, summary
 from .scene import Bed, Grains, Start
 
-__all__ = ["finished", "kind_of", "upgraded", "start_to_npz", "start_from_npz", "bring",
-           "sizes"]
+__all__ = ["finished", "kind_of", "state", "complete", "failed_before", "ended_unsteady",
+           "upgraded", "start_to_npz", "start_from_npz", "bring", "sizes"]
 
 
 def kind_of(path):
@@ -37,6 +37,39 @@ def kind_of(path):
     except inputs.BadInput:
         return None
     return {"chute run": "run", "theta ramp": "ramp"}.get(kind)
+
+
+def state(path):
+    """(kind, status, root attributes) of the result at ``path`` (kind as :func:`kind_of`);
+    (None, None, None) if there is no readable result there."""
+    try:
+        kind = kind_of(path) if os.path.exists(path) else None
+        if kind is None:
+            return None, None, None
+        attrs = h5schema.read_ramp(path)[0] if kind == "ramp" else h5schema.read_run(path).attrs
+        return kind, str(attrs["status"]), attrs
+    except (OSError, KeyError, ValueError):
+        return None, None, None
+
+
+def complete(path):
+    """True for a complete ramp, or a complete chute run that is a measured steady flow."""
+    from .aggregate import why_unusable
+    kind, status, attrs = state(path)
+    return status == "complete" and (kind == "ramp" or not why_unusable(attrs))
+
+
+def failed_before(path):
+    """True if ``path`` holds a finished result whose status says it failed."""
+    return (state(path)[1] or "").startswith("failed")
+
+
+def ended_unsteady(path):
+    """True if ``path`` holds a finished chute result that is no steady flow (failed, or
+    complete without a steady state): a friction law stops below that slope."""
+    from .aggregate import why_unusable
+    kind, status, attrs = state(path)
+    return kind == "run" and status is not None and bool(why_unusable(attrs))
 
 
 def finished(directory):

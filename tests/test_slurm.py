@@ -240,6 +240,40 @@ def test_estimate_adds_each_mixture_law_after_its_run(tmp_path):
     assert "3 jobs + 4 after their runs" in res.stdout          # not the 20 deg row
     assert res.stdout.count("law run at 21 deg") == 2
 
+    # --left DIR: the done row costs nothing, its laws are planned from its result and one
+    # of them has a checkpoint at a third of its cap; the other row is counted whole
+    import dataclasses
+    import numpy as np
+    from lib import batch, frictionmethods, h5schema
+    from tests.test_analysis import bagnold_run
+    (number, row), = [r for r in batch.read_table(table) if r[1]["Dr"] == "4"]
+    p = batch.job_params(row)
+    run, _ = bagnold_run(p["theta"], p["Sr"], p["Dr"])
+    src = tmp_path / (batch.job_name(row, p) + ".h5")
+    h5schema.write_run(src, dataclasses.replace(run, attrs=dict(run.attrs, **p)))
+    rel = os.path.relpath(src, ROOT)
+    jobs = frictionmethods.plan(rel, h5schema.read_run(src).attrs, batch.result_name, "c")
+    top = next(j for j in jobs if j.params["theta"] == 21.0)
+    np.savez(h5schema.checkpoint_sidecar(str(tmp_path / top.out)),
+             ts_t=np.array([top.params["tEnd"] / 3]))
+    left = subprocess.run(["/usr/bin/python3", os.path.join(ROOT, "campaigns", "estimate"),
+                           str(table), "--laws", "--cores", "1", "--left", str(tmp_path)],
+                          capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert left.returncode == 0, left.stderr
+    lines = left.stdout.splitlines()
+    at = next(i for i, ln in enumerate(lines) if ln.startswith(f"line {number}:"))
+    assert lines[at].endswith("0.00 core-h (done)")
+    laws = lines[at + 1:at + 3]
+    assert all("law run" in ln and "after line" not in ln for ln in laws)
+    c21 = float(next(ln for ln in laws if "21 deg" in ln).split("deg:")[1].split()[0])
+    c19 = float(next(ln for ln in laws if "19 deg" in ln).split("deg:")[1].split()[0])
+    assert c21 == pytest.approx(2 / 3 * c19, abs=0.011)
+    assert "3 jobs + 2 after their runs" in left.stdout     # only the 18 deg row's laws wait
+    bad = subprocess.run(["/usr/bin/python3", os.path.join(ROOT, "campaigns", "estimate"),
+                          str(table), "--left", str(tmp_path / "nope")], capture_output=True,
+                         text=True, cwd=ROOT, timeout=120)
+    assert bad.returncode != 0 and "--left" in bad.stderr
+
 
 # --- on a real one-node SLURM -------------------------------------------------------------
 
