@@ -169,6 +169,16 @@ def test_campaigns_friction_plans_from_a_table_and_refuses_a_bad_source(tmp_path
         moving, attrs=dict(moving.attrs, steady="not steady")))
     res = friction(tmp_path / "moving.h5", "--dry-run")
     assert res.returncode == 2 and "not a complete steady chute result" in res.stderr
+    # a table row whose run is no steady flow is left out by name, the others planned
+    slow = tmp_path / "slow.table"
+    slow.write_text(table.read_text() + "3 0.25 17 1\n")
+    (number, row), = [r for r in batch.read_table(slow) if r[1]["Sr"] == "0.25"]
+    h5schema.write_run(tmp_path / (batch.job_name(row, batch.job_params(row)) + ".h5"),
+                       dataclasses.replace(moving, attrs=dict(moving.attrs, steady="not steady")))
+    res = friction("--table", slow, "--dir", tmp_path, "--dry-run")
+    assert res.returncode == 0, res.stderr
+    assert "no law from chute-Dr3-Sr0.25-theta17" in res.stdout and "not steady" in res.stdout
+    assert "4 jobs: 0 complete, 4 to run" in res.stdout
     # a kept failed result (a slope where the mixture does not flow steadily) is not run again
     # and does not make the call fail (what starts from it is skipped when the jobs run)
     res = friction(src, "--methods", "b", "--dry-run")
