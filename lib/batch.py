@@ -14,8 +14,8 @@ import os
 
 from . import contact, params
 
-__all__ = ["read_table", "job_params", "job_name", "result_name", "write_table", "differing_params", "job_cost",
-           "cost_left", "ramp_cost", "RATE"]
+__all__ = ["read_table", "job_params", "job_name", "result_name", "write_table",
+           "differing_params", "job_cost", "cost_left", "ramp_cost", "RATE"]
 
 #: particle-steps per second of one core (3.0e6: measured at the default contacts and step on
 #: the development machine with the other core busy, single-threaded YADE 2023.02a, including

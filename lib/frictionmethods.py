@@ -27,9 +27,10 @@ import os
 
 from lib import params
 
-__all__ = ["THETA0", "THETA_TOP", "SLOPES", "RATE_SLOW", "RATE_FAST", "STEADY_STOP", "CAMPAIGN",
-           "TARGET", "LOST", "METHODS", "Job", "law_slopes", "plan", "plan_folder", "is_start_slope", "ramp_name",
-           "method_of", "marginal_cost", "meets", "choose"]
+__all__ = ["THETA0", "THETA_TOP", "SLOPES", "RATE_SLOW", "RATE_FAST", "STEADY_STOP",
+           "CAMPAIGN", "TARGET", "LOST", "METHODS", "Job", "law_slopes", "plan",
+           "plan_folder", "is_start_slope", "ramp_name", "method_of", "marginal_cost",
+           "meets", "choose"]
 
 THETA0 = 17.0               #: deg, the campaign's slope: every method starts from its steady state
 THETA_TOP = 21.0            #: deg, the top of the measured range (I_D from ~0.04 to ~0.15)

@@ -2,9 +2,10 @@
 
 A checkpoint resumes only on the machine that wrote it, and a machine may not come back: a
 job that is still running when the sitting ends is lost with the machine. ``campaigns/run``,
-``campaigns/friction`` and ``campaigns/reproduce`` take ``--until HH:MM`` and start a job only if its estimated cost (lib.batch.job_cost at the
-tEnd cap, or what is left of it after a checkpoint) ends before then on the cores it has;
-at the deadline they stop what still runs with SIGTERM (chute runs checkpoint, exit 4).
+``campaigns/friction`` and ``campaigns/reproduce`` take ``--until HH:MM`` and start a job only
+if its estimated cost (lib.batch.job_cost at the tEnd cap, or what is left of it after a
+checkpoint) ends before then on the cores it has; at the deadline they stop what still runs
+with SIGTERM (chute runs checkpoint, exit 4).
 
 Pure functions; times in seconds (epoch or durations), costs in core-seconds.
 """

@@ -380,7 +380,8 @@ def classify(result_status, queued, exit_record=None, submitted=True, checkpoint
     submitted for it; ``checkpoint``: whether its checkpoint exists; ``accounting``: (state,
     exit code) from sacct if known; ``log``: its log file, named in failure lines; ``here``:
     (whether a process of this machine holds the run's lock, the time its checkpoint reached
-    in t0 or None), for rows never submitted (a yade-batch directory). A complete result wins; then the queue (a failed or absent result of a row that is queued
+    in t0 or None), for rows never submitted (a yade-batch directory). A complete result
+    wins; then the queue (a failed or absent result of a row that is queued
     again is being retried); then what the result, the exit record or sacct say.
     """
     where = f" (log {log})" if log else ""
