@@ -71,7 +71,7 @@ def mixtures_table(runs, fits):
     campaign's run (lowest seed): state, flow summary, fit and cost; missing ones say so."""
     ranked = {}
     for path, run in runs:          # the mixture's profile run: lib.aggregate.profile_rank
-        rank = aggregate.profile_rank(run.attrs, THETA)
+        rank = aggregate.profile_rank(run.attrs, THETA, run.profiles is not None)
         if rank is not None:
             ranked.setdefault(friction_law.mixture(run.attrs), []).append((rank, path, run))
     by_key = {k: min(c, key=lambda x: (x[0], x[1]))[2] for k, c in ranked.items()}
@@ -121,7 +121,7 @@ def _steady_mixture_from_deposit(run):
 
 def two_starts(runs):
     """{(mixture key, other start): (z of <I_D>, of central D, of y_large)}: every steady run
-    at THETA from another deposit than the campaign's (lib.aggregate.profile_rank's own start)
+    at THETA from another deposit than the campaign's (lib.aggregate.is_own_start)
     against the campaign's run of the same mixture and seed, in combined honest errors."""
     own, other = {}, []
     for _, run in runs:
@@ -129,7 +129,7 @@ def two_starts(runs):
         if not _steady_mixture_from_deposit(run):
             continue
         key = (friction_law.mixture(a), int(a["seed"]))
-        if aggregate.profile_rank(a, THETA)[1]:
+        if not aggregate.is_own_start(a):
             other.append((key, _start(a), run))
         else:
             own[key] = run
@@ -454,9 +454,9 @@ def cost_table(runs, ramps):
             key = (friction_law.mixture(a), a["theta"])
             lowest[key] = min(lowest.get(key, a["seed"]), a["seed"])
     for a in (run.attrs for _, run in runs):
-        if a.get("init"):
+        if a.get("init") and not aggregate.is_continuation(a):
             part = "friction laws: method c steady runs from a 17° state"
-        elif a["seed"] == lowest[(friction_law.mixture(a), a["theta"])]:
+        elif a.get("init") or a["seed"] == lowest[(friction_law.mixture(a), a["theta"])]:
             part = "profiles: each scene's campaign run"
         else:
             part = "replicas: further seeds of a scene (docs/benchmark.md)"

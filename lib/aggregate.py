@@ -12,7 +12,8 @@ import numpy as np
 
 from . import frictionmethods, summary
 
-__all__ = ["COLUMNS", "summarise", "write_csv", "read_csv", "why_unusable", "profile_rank"]
+__all__ = ["COLUMNS", "summarise", "write_csv", "read_csv", "why_unusable", "is_continuation",
+           "is_own_start", "profile_rank"]
 
 PARAM_COLUMNS = ("Dr", "Sr", "theta", "H", "L", "kn", "dtFrac", "e", "mu", "seed", "detectSteady")
 
@@ -48,25 +49,42 @@ def why_unusable(attrs, has_profiles=True):
     return ""
 
 
-def profile_rank(attrs, theta):
+def is_continuation(attrs):
+    """True for a run that continues another at its own slope (``init=`` a result at the same
+    ``theta``, recorded as ``init_theta``): more of the same flow, a profile run like its init
+    (Dr 3 Sr 1/4, not steady by its 2000 t0 cap), not a friction-law run. Runs with ``init=``
+    at another slope, and those written before ``init_theta`` was recorded, are not."""
+    return bool(attrs.get("init")) and abs(float(attrs.get("init_theta", math.nan))
+                                            - float(attrs["theta"])) < 1e-6
+
+
+def is_own_start(attrs):
+    """True for a run from the campaign's own deposit (campaigns/paper.table): the graded one
+    for a mixture, the random one for the quasi-monodisperse layer (Sr = 0)."""
+    return bool(attrs.get("graded")) == (float(attrs["Sr"]) > 0) and not attrs.get("layered")
+
+
+def profile_rank(attrs, theta, has_profiles=True):
     """The rule that picks a mixture's profile run at slope ``theta`` (its row in the study's
     table and figures) among its results: a sort key (lowest first), or None if the result
     cannot be it.
 
-    Candidates are runs from a deposit (not ``init=`` continuations) at ``theta`` or, at the
-    campaign's slope, at any slope its methods may start from (lib.frictionmethods
-    .is_start_slope: a mixture that stops at 17 deg is shown where it flows): the lowest slope
-    first, then the campaign's own start (the graded deposit for a mixture, the random one for
-    the quasi-monodisperse layer: campaigns/paper.table), then the lowest seed (a campaign
-    row; other seeds are its replicas).
+    Candidates are runs from a deposit and their continuations (:func:`is_continuation`; not
+    the ``init=`` runs at other slopes) at ``theta`` or, at the campaign's slope, at any slope
+    its methods may start from (lib.frictionmethods.is_start_slope: a mixture that stops at
+    17 deg is shown where it flows): a measured steady flow (:func:`why_unusable`) first, then
+    the lowest slope, then a run from a deposit before a continuation, then the campaign's own
+    start (:func:`is_own_start`), then the lowest seed (a campaign row; other seeds are its
+    replicas).
     """
     th = float(attrs["theta"])
     at_theta = abs(th - theta) < 1e-6
     campaign = abs(theta - frictionmethods.THETA0) < 1e-6 and frictionmethods.is_start_slope(th)
-    if attrs.get("init") or not (at_theta or campaign):
+    continued = is_continuation(attrs)
+    if (attrs.get("init") and not continued) or not (at_theta or campaign):
         return None
-    own_start = bool(attrs.get("graded")) == (float(attrs["Sr"]) > 0) and not attrs.get("layered")
-    return (round(th, 6), not own_start, int(attrs["seed"]))
+    return (bool(why_unusable(attrs, has_profiles)), round(th, 6), continued,
+            not is_own_start(attrs), int(attrs["seed"]))
 
 
 def summarise(run, name=""):

@@ -27,6 +27,7 @@ import os
 import shutil
 import subprocess
 import tempfile
+import typing
 import zlib
 
 import numpy as np
@@ -34,8 +35,8 @@ import numpy as np
 from . import batch, contact, h5schema, inputs, params, rheology, summary
 from .profiles import ProfileAccumulator, widen_errors
 
-__all__ = ["checked_params", "check_out", "existing", "start_of_init", "read_result",
-           "Checkpoints", "Saved", "resume_conflicts", "Clock", "assemble", "i_d_from",
+__all__ = ["checked_params", "check_out", "existing", "start_of_init", "InitStart",
+           "read_result",           "Checkpoints", "Saved", "resume_conflicts", "Clock", "assemble", "i_d_from",
            "write_result", "guarded_write", "result_bytes", "WriteFailure", "FAIL_WRITE_ENV",
            "git_commit"]
 
@@ -106,22 +107,33 @@ def existing(out, p, ckpts):
     return None
 
 
+class InitStart(typing.NamedTuple):
+    """Where a run with ``init=`` starts: ``kind`` 'arrays' (``value`` a lib.scene.Start, a
+    schema-2 result) or 'scene' (``value`` the path of a schema-1 result's final YADE scene),
+    and ``theta`` the init result's slope (deg): the run records it as ``init_theta``, the
+    mark of a continuation (lib.aggregate.is_continuation)."""
+
+    kind: str
+    value: object
+    theta: float
+
+
 def start_of_init(p):
-    """The start of a run with ``init=``: ('arrays', lib.scene.Start) from a schema-2 result,
-    ('scene', path) of a schema-1 result's final YADE scene, or None without init. Refuses
+    """The :class:`InitStart` of a run with ``init=``, or None without init. Refuses
     (ParamError naming init=) a file that is missing, not HDF5, truncated, not a complete run,
     or one with other grains."""
     if not p["init"]:
         return None
     run = read_result(p["init"], "init")
     params.check_init(p, run.attrs)
+    theta = float(run.attrs["theta"])
     if run.final is not None:
-        return "arrays", run.final
+        return InitStart("arrays", run.final, theta)
     scene = h5schema.final_scene(p["init"])
     if not os.path.exists(scene):
         raise params.ParamError(f"init={p['init']}: it holds no final configuration (schema 1) "
                                 f"and its final scene {scene} is missing")
-    return "scene", scene
+    return InitStart("scene", scene, theta)
 
 
 def read_result(path, what):
@@ -337,9 +349,9 @@ class Clock:
 def assemble(p, meta, cal, policy, series, acc, large, status, clock, final, versions):
     """The h5schema.Run of a finished run.
 
-    p : validated parameters; meta : dict (N_bed, nu_deposit) of the scene; cal :
-    lib.contact.Calibration; policy : lib.runpolicy.RunPolicy; series : {TIMESERIES name: list}
-    ; acc : lib.profiles.ProfileAccumulator; large : (N,) bool; status : 'complete' or
+    p : validated parameters; meta : dict (N_bed, nu_deposit; init_theta with init=) of the
+    scene; cal : lib.contact.Calibration; policy : lib.runpolicy.RunPolicy; series :
+    {TIMESERIES name: list}; acc : lib.profiles.ProfileAccumulator; large : (N,) bool; status : 'complete' or
     'failed: ...'; clock : :class:`Clock`; final : lib.scene.Start or None; versions : dict
     (yade_version, git_commit).
     """

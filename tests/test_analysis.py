@@ -246,6 +246,25 @@ def test_profile_rank_picks_the_campaign_run_of_a_mixture():
     assert aggregate.profile_rank(mono, 17.0) < aggregate.profile_rank(dict(mono, graded=1), 17.0)
 
 
+def test_a_continuation_at_its_slope_is_a_profile_run_and_wins_over_an_unsteady_one():
+    """Dr 3 Sr 1/4: not steady by its cap, continued from its final state at 17 deg."""
+    from lib import aggregate
+    base = dict(Dr=3.0, Sr=0.25, theta=17.0, seed=1, graded=1, layered=0, init="",
+                status="complete", steady="not steady")
+    cont = dict(base, graded=0, init="a.h5", init_theta=17.0, steady="steady")
+    law = dict(cont, theta=19.0)
+    assert aggregate.is_continuation(cont) and not aggregate.is_continuation(law)
+    assert not aggregate.is_continuation(dict(cont, init_theta=15.0))
+    old = {k: v for k, v in cont.items() if k != "init_theta"}     # written before init_theta
+    assert not aggregate.is_continuation(old) and aggregate.profile_rank(old, 17.0) is None
+    rank = aggregate.profile_rank
+    assert rank(law, 17.0) is None
+    assert rank(cont, 17.0) < rank(base, 17.0)                  # usable before unusable
+    steady = dict(base, steady="steady")
+    assert rank(steady, 17.0) < rank(cont, 17.0)                # the run itself, if steady
+    assert rank(steady, 17.0, has_profiles=False) > rank(cont, 17.0)
+
+
 def test_profile_rank_at_another_slope_takes_that_slope_only():
     """paper_figures.py --theta 20: the runs at 20 deg, not the 17 deg campaign's start slopes."""
     from lib import aggregate

@@ -3,7 +3,7 @@ run's slope and contacts, and a start state with other grains is refused."""
 import numpy as np
 import pytest
 
-from lib import h5schema
+from lib import aggregate, h5schema
 from tests.conftest import run_yade
 
 pytestmark = pytest.mark.yade
@@ -31,6 +31,8 @@ def test_a_run_started_from_a_flow_goes_on_flowing(source, tmp_path):
     src, run = h5schema.read_run(source), h5schema.read_run(out)
     assert run.attrs["N_s"] == src.attrs["N_s"] and run.attrs["kn"] == 4e4
     assert run.attrs["init"] == str(source)
+    assert run.attrs["init_theta"] == 21.0 and "init_theta" not in src.attrs
+    assert not aggregate.is_continuation(run.attrs)        # a friction-law run, at 22 deg
     t, vx = run.timeseries["t"], run.timeseries["vx_mean"]
     assert t[0] < 0.1                                      # the clock restarts at 0
     v_src = src.timeseries["vx_mean"][-1]

@@ -178,12 +178,16 @@ def main(argv):
     else:
         if ckpts.exists():                          # overwrite=1: the run being replaced
             ckpts.remove()
-        if start is not None:       # a schema-1 result: from its YADE scene
-            start = start[1] if start[0] == "arrays" else state.start_from_scene(start[1])
-            print(f"chute: starting from the final state of {p['init']} (t restarts at 0)", flush=True)
+        init = start
+        if init is not None:        # a schema-1 result: from its YADE scene
+            start = init.value if init.kind == "arrays" else state.start_from_scene(init.value)
+            print(f"chute: starting from the final state of {p['init']} at {init.theta:g} deg "
+                  f"(t restarts at 0)", flush=True)
         cell, meta = build.chute_scene(p, cal, p["verletDist"], [
             PyRunner(command="chute_run.tick()", virtPeriod=p["sampleEvery"], label="sampler")],
             start=start)
+        if init is not None:
+            meta["init_theta"] = init.theta
         chute = Chute(p, cal, cell, meta)
         print(f"chute: {int(np.sum(~chute.large))} small + {int(np.sum(chute.large))} large grains, "
               f"{meta['N_bed']} bed disks, deposit nu={meta['nu_deposit']:.3f}, cell "
