@@ -275,6 +275,37 @@ def test_estimate_adds_each_mixture_law_after_its_run(tmp_path):
     assert bad.returncode != 0 and "--left" in bad.stderr
 
 
+
+def test_estimate_counts_a_run_not_steady_as_done_and_plans_the_law_from_its_continuation(
+        tmp_path):
+    """Dr 3 Sr 1/4: its 17 deg run is complete, not steady; a later row continues it there."""
+    import dataclasses
+    from lib import batch, h5schema
+    from tests.test_analysis import bagnold_run
+    first = tmp_path / "first.table"
+    first.write_text("Dr Sr theta graded\n3 0.25 17 1\n")
+    (_, row), = batch.read_table(first)
+    p = batch.job_params(row)
+    run, _ = bagnold_run(p["theta"], p["Sr"], p["Dr"])
+    src = tmp_path / (batch.job_name(row, p) + ".h5")
+    h5schema.write_run(src, dataclasses.replace(run, attrs=dict(run.attrs, **p,
+                                                                steady="not steady")))
+    table = tmp_path / "t.table"
+    table.write_text(f"Dr Sr theta graded init description\n3 0.25 17 1 * *\n"
+                     f"3 0.25 17 0 {str(src)!r} cont\n3 0.25 19 0 {str(src)!r} *\n")
+    res = subprocess.run(["/usr/bin/python3", os.path.join(ROOT, "campaigns", "estimate"),
+                          str(table), "--laws", "--cores", "1", "--left", str(tmp_path)],
+                         capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert res.returncode == 0, res.stderr
+    lines = res.stdout.splitlines()
+    assert lines[0].endswith("0.00 core-h (done)") and "law run" not in lines[1]
+    assert lines[1].startswith("line 3:") and not lines[1].endswith("(done)")
+    assert [ln.split(":")[0].strip() for ln in lines[2:4]] == ["law run at 19 deg",
+                                                               "law run at 21 deg"]
+    assert all(ln.endswith("after line 3") for ln in lines[2:4])
+    assert lines[4].startswith("line 4:") and "law run" not in lines[5]   # 19 deg: a law run
+
+
 # --- on a real one-node SLURM -------------------------------------------------------------
 
 @pytest.fixture(scope="session")
