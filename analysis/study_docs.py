@@ -34,6 +34,9 @@ STUDY = os.path.join(ROOT, "docs", "study.md")
 BENCHMARK = os.path.join(ROOT, "docs", "benchmark.md")
 FIGDIR = os.path.join(ROOT, "docs", "study")
 DEFAULT_RESULTS = [os.path.join(ROOT, "campaigns", "results", "paper")]
+PAPER_L = params.defaults()["L"]        #: d_s, the paper's cell length (period 50 d_s)
+#: the runs in a longer cell (campaigns/cell.table): compared with the paper's, not mixed in
+CELL_RESULTS = os.path.join(ROOT, "campaigns", "results", "cell")
 #: the paper's mixtures (section 2): D_r x S_r
 PAPER_DR, PAPER_SR = (2, 3, 4, 6, 8), (0.25, 0.5, 0.75)
 THETA = 17.0
@@ -439,6 +442,44 @@ def halves_table(runs):
     return "\n".join(lines)
 
 
+def cell_table(cell_runs, steady):
+    """Markdown: each run in a longer cell (``cell_runs`` [(path, Run)], campaigns/cell.table)
+    beside its mixture's profile run of the paper's cell (``steady`` {mixture key: Run},
+    paper_figures.steady_runs): large grains, state, the layers of claims (i) and (ii)
+    (lib.claims.layers) and the flow summary; the last column is the longer cell's difference
+    from the paper's in combined honest σ (⟨I_𝒟⟩, central 𝒟, large grains' y)."""
+    if not cell_runs:
+        return "No run in a longer cell yet."
+    lines = ["| mixture | L (d_s) | large grains | state | steady from / end (t0) | layers small "
+             "/ mixed / large (d_s) | three layers | 𝒟 bed → top | ⟨I_𝒟⟩ | central 𝒟 | "
+             "large grains' y | z against L = 50 |", "|" + "---|" * 12]
+    for _, run in sorted(cell_runs, key=lambda r: (friction_law.mixture(r[1].attrs),
+                                                   r[1].attrs["L"])):
+        key = friction_law.mixture(run.attrs)
+        ref = steady.get(key)
+        for r in ([ref] if ref is not None else []) + [run]:
+            a, s = r.attrs, summary.of(r)
+            usable = not aggregate.why_unusable(a, r.profiles is not None)
+            lay = claims.layers(r.profiles, key[0]) if r.profiles is not None else None
+            ts = a.get("t_steady", math.nan)
+            z = "–"
+            if r is run and ref is not None and usable:
+                s0 = summary.of(ref)
+                z = ", ".join(f"{(s[q] - s0[q]) / math.hypot(s[q + '_err'], s0[q + '_err']):+.1f}σ"
+                              for q in ("I_D", "D_central", "y_large"))
+            n_l = a.get("N_l", math.nan)
+            lines.append(
+                f"| {params.mixture_name(*key)} | {a['L']:g} | "
+                f"{'–' if not math.isfinite(n_l) else int(n_l)} | {a['steady']} | "
+                f"{'–' if not math.isfinite(ts) else f'{ts:.0f}'} / {a['t_reached']:.0f} | "
+                + (f"{lay.small:.0f} / {lay.mixed:.0f} / {lay.large:.0f} | "
+                   f"{'yes' if lay.three_layers else 'no'} | {lay.D_bed:.2f} → {lay.D_top:.2f} | "
+                   if lay else "– | – | – | ")
+                + f"{pm(s['I_D'], s['I_D_err'])} | {pm(s['D_central'], s['D_central_err'])} | "
+                f"{pm(s['y_large'], s['y_large_err'])} | {z} |")
+    return "\n".join(lines)
+
+
 def cost_table(runs, ramps):
     """Markdown: the measured cost of the committed results, by what they are for: the wall
     time (``wall_time``, s) of each single-threaded job, summed in core-hours. ``runs``:
@@ -454,7 +495,9 @@ def cost_table(runs, ramps):
             key = (friction_law.mixture(a), a["theta"])
             lowest[key] = min(lowest.get(key, a["seed"]), a["seed"])
     for a in (run.attrs for _, run in runs):
-        if a.get("init") and not aggregate.is_continuation(a):
+        if a["L"] != PAPER_L:
+            part = f"cell length: the mixtures with fewest large grains in L = {a['L']:g}"
+        elif a.get("init") and not aggregate.is_continuation(a):
             part = "friction laws: method c steady runs from a 17° state"
         elif a.get("init") or a["seed"] == lowest[(friction_law.mixture(a), a["theta"])]:
             part = "profiles: each scene's campaign run"
@@ -582,9 +625,11 @@ def methods_table(pts, fits, costs, z_steady):
     return "\n".join(lines)
 
 
-def blocks(dirs):
-    """{(file, block name): markdown} of every generated block."""
+def blocks(dirs, cell=CELL_RESULTS):
+    """{(file, block name): markdown} of every generated block, from the results folders
+    ``dirs`` and the folder of runs in a longer cell ``cell`` (if it exists)."""
     runs = load(dirs)
+    cell_runs = load([cell]) if os.path.isdir(cell) else []
     files = [f for d in dirs for f in sorted(glob.glob(os.path.join(d, "*.h5")))
              + sorted(glob.glob(os.path.join(d, "ramps", "*.h5")))]
     ramps = [(f, h5schema.read_ramp(f)[0]) for f in files if results.kind_of(f) == "ramp"]
@@ -592,16 +637,21 @@ def blocks(dirs):
     pts = friction_law.load_points(files, costs=costs)
     fits = friction_law.fit_groups(pts)
     steady = paper_figures.steady_runs([p for p, _ in runs], THETA)
-    sizes = results.sizes(dirs[0]) if dirs else {}
-    size_text = (f"{len(sizes)} result files, {sum(sizes.values()) / 1e6:.1f} MB in all, "
-                 f"{max(sizes.values()) / 1e3:.0f} kB the largest" if sizes else "no result files")
+    folders = dirs[:1] + ([cell] if cell_runs else [])
+    size_text = []
+    for d in folders:
+        sizes = results.sizes(d)
+        size_text.append(f"`{os.path.relpath(d, ROOT)}`: " + (
+            f"{len(sizes)} result files, {sum(sizes.values()) / 1e6:.1f} MB in all, "
+            f"{max(sizes.values()) / 1e3:.0f} kB the largest" if sizes else "no result files"))
     return {
         (STUDY, "mixtures"): mixtures_table(runs, fits),
         (STUDY, "claims"): claims_table(steady, fits, runs),
         (STUDY, "friction-methods"): methods_table(pts, fits, costs, steadiness_of_ramps(runs, ramps)),
-        (STUDY, "cost"): cost_table(runs, ramps),
+        (STUDY, "cost"): cost_table(runs + cell_runs, ramps),
         (STUDY, "few-large"): halves_table(runs),
-        (STUDY, "data"): f"`{os.path.relpath(dirs[0], ROOT)}`: {size_text}.",
+        (STUDY, "cell"): cell_table(cell_runs, steady),
+        (STUDY, "data"): "; ".join(size_text) + ".",
         (BENCHMARK, "replicas"): replica_table(runs),
         (BENCHMARK, "replica-diagnostics"): replica_diagnostics(runs),
         (BENCHMARK, "error-model"): error_model_table(runs),

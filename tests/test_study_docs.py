@@ -67,6 +67,46 @@ def test_tables_from_synthetic_results_of_two_seeds(tmp_path):
     assert "| 4 | 0.5 | graded | steady | 300 / 900 |" in gen[(study_docs.STUDY, "mixtures")]
 
 
+def test_a_continuation_takes_the_row_of_a_run_not_steady_and_a_longer_cell_is_compared(
+        tmp_path):
+    """Dr 3 Sr 1/4: its run not steady, its continuation at 17 deg (init=, init_theta) is the
+    mixture's row and a profile run in the cost; a run in L = 100 (campaigns/cell.table) is set
+    beside the mixture's L = 50 run in the cell block, not mixed into its row."""
+    import numpy as np
+
+    from lib import h5schema, summary
+    from tests.test_analysis import bagnold_run
+    from tests.test_results import _start
+
+    def write(path, **attrs):
+        run, _ = bagnold_run(17, sr=0.25, dr=3.0, seed=1)
+        run.attrs.update(dict(seed=1, graded=1, wall_time=600.0, t_reached=2000.0,
+                              t_steady=300.0), **attrs)
+        run.final = _start(np.random.default_rng(1))
+        run.summary = dict(summary.flow_summary(run), error_model=summary.ERROR_MODEL)
+        path.parent.mkdir(exist_ok=True)
+        h5schema.write_run(path, run)
+
+    write(tmp_path / "p" / "first.h5", steady="not steady", t_steady=float("nan"))
+    gen = study_docs.blocks([str(tmp_path / "p")], cell=str(tmp_path / "none"))
+    assert "| 3 | 0.25 | graded | not steady | – / 2000 |" in gen[(study_docs.STUDY, "mixtures")]
+    assert gen[(study_docs.STUDY, "cell")] == "No run in a longer cell yet."
+    write(tmp_path / "p" / "cont.h5", graded=0, init="first.h5", init_theta=17.0,
+          t_reached=700.0, wall_time=300.0)
+    write(tmp_path / "c" / "long.h5", L=100.0, wall_time=1200.0)
+    gen = study_docs.blocks([str(tmp_path / "p")], cell=str(tmp_path / "c"))
+    assert "| 3 | 0.25 | continued | steady | 300 / 700 |" in gen[(study_docs.STUDY, "mixtures")]
+    cost = gen[(study_docs.STUDY, "cost")]
+    assert "| profiles: each scene's campaign run | 2 | 0.25 |" in cost
+    assert "| cell length: the mixtures with fewest large grains in L = 100 | 1 | 0.33 |" in cost
+    cell = gen[(study_docs.STUDY, "cell")].splitlines()
+    assert len(cell) == 4 and cell[2].startswith("| Dr 3 Sr 0.25 | 50 |")
+    assert cell[3].startswith("| Dr 3 Sr 0.25 | 100 |") and cell[3].endswith(
+        "| +0.0σ, +0.0σ, +0.0σ |")
+    data = gen[(study_docs.STUDY, "data")]
+    assert "p`: 2 result files" in data and "c`: 1 result files" in data
+
+
 def test_the_error_model_in_force_is_the_one_the_committed_replicas_give():
     from lib import errors, replicas
     runs = study_docs.load(study_docs.DEFAULT_RESULTS)
