@@ -22,7 +22,8 @@ import numpy as np
 from . import h5schema, inputs, summary
 from .scene import Bed, Grains, Start
 
-__all__ = ["finished", "kind_of", "state", "complete", "failed_before", "ended_unsteady",
+__all__ = ["finished", "kind_of", "state", "run_status", "complete", "failed_before",
+           "ended_unsteady",
            "upgraded", "start_to_npz", "start_from_npz", "bring", "sizes"]
 
 
@@ -50,6 +51,18 @@ def state(path):
         return kind, str(attrs["status"]), attrs
     except (OSError, KeyError, ValueError):
         return None, None, None
+
+
+def run_status(path):
+    """The status of the chute result at ``path`` as campaigns/run and campaigns/status judge
+    a table row by it: None without a file, its ``status`` attribute, or 'failed: unreadable
+    result (<reason>)' for a file that cannot be read (kept, and the row run again)."""
+    if not os.path.exists(path):
+        return None
+    try:
+        return str(h5schema.read_run(path).attrs["status"])
+    except Exception as err:
+        return f"failed: unreadable result ({err})"
 
 
 def complete(path):
