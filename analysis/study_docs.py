@@ -499,6 +499,8 @@ def cost_table(runs, ramps):
             part = f"cell length: the mixtures with fewest large grains in L = {a['L']:g}"
         elif a.get("init") and not aggregate.is_continuation(a):
             part = "friction laws: method c steady runs from a 17° state"
+        elif not a.get("init") and not aggregate.is_own_start(a):
+            part = "claim (ix): other starts of a mixture (campaigns/starts.table)"
         elif a.get("init") or a["seed"] == lowest[(friction_law.mixture(a), a["theta"])]:
             part = "profiles: each scene's campaign run"
         else:
