@@ -442,6 +442,35 @@ def halves_table(runs):
     return "\n".join(lines)
 
 
+UNSTEADY_WINDOW = 200.0     #: t0, the windows of unsteady_table (the detector's default window)
+
+
+def unsteady_table(runs):
+    """Markdown: each complete run at THETA from a deposit that is not steady by its cap, with
+    the mean velocity and the large grains' height (lib.h5schema.TIMESERIES vx_mean, y_large)
+    over successive windows of UNSTEADY_WINDOW t0: what the detector saw."""
+    lines = []
+    for path, run in runs:
+        a, ts = run.attrs, run.timeseries
+        if (a.get("init") or a["status"] != "complete" or a["steady"] != "not steady"
+                or abs(a["theta"] - THETA) > 1e-6):
+            continue
+        t = ts["t"]
+        edges = UNSTEADY_WINDOW * np.arange(int(round(a["t_reached"] / UNSTEADY_WINDOW)) + 1)
+        cells = {"v_x": [], "y_large": []}
+        for t0, t1 in zip(edges[:-1], edges[1:]):
+            sel = (t >= t0) & (t < t1)
+            for name, q, fmt in (("v_x", "vx_mean", ".2f"), ("y_large", "y_large", ".1f")):
+                cells[name].append(f"{np.mean(ts[q][sel]):{fmt}}" if sel.any() else "–")
+        if not lines:
+            lines = [f"| run | windows of {UNSTEADY_WINDOW:g} t0 from t = 0 | mean v_x (√(g d_s)) "
+                     f"| large grains' y (d_s) |", "|---|---|---|---|"]
+        lines.append(f"| {params.mixture_name(a['Dr'], a['Sr'])} seed {a['seed']} "
+                     f"({_start(a)}, {a['t_reached']:.0f} t0) | {len(edges) - 1} | "
+                     f"{', '.join(cells['v_x'])} | {', '.join(cells['y_large'])} |")
+    return "\n".join(lines) if lines else "Every run at 17° from a deposit is steady."
+
+
 def cell_table(cell_runs, steady):
     """Markdown: each run in a longer cell (``cell_runs`` [(path, Run)], campaigns/cell.table)
     beside its mixture's profile run of the paper's cell (``steady`` {mixture key: Run},
@@ -653,6 +682,7 @@ def blocks(dirs, cell=CELL_RESULTS):
         (STUDY, "cost"): cost_table(runs + cell_runs, ramps),
         (STUDY, "few-large"): halves_table(runs),
         (STUDY, "cell"): cell_table(cell_runs, steady),
+        (STUDY, "unsteady"): unsteady_table(runs),
         (STUDY, "data"): "; ".join(size_text) + ".",
         (BENCHMARK, "replicas"): replica_table(runs),
         (BENCHMARK, "replica-diagnostics"): replica_diagnostics(runs),
