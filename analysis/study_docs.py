@@ -1,5 +1,7 @@
 """Every number and figure of docs/study.md (and the replica table of docs/benchmark.md), made
-from the committed results by one command.
+from the committed results by one command: this page's tables here, the replica tables in
+analysis/replica_tables.py, the friction-law methods in analysis/method_tables.py, the
+markdown helpers in analysis/markdown.py.
 
     python3 analysis/study_docs.py [RESULTS ...] [--check]
 
@@ -16,19 +18,18 @@ import dataclasses
 import glob
 import math
 import os
-import re
 import sys
 import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from analysis import friction_law, paper_figures, ramp_vs_steady  # noqa: E402
+from analysis import friction_law, method_tables, paper_figures, replica_tables  # noqa: E402
+from analysis.markdown import fill, hand_numbers, pm  # noqa: E402
 import numpy as np  # noqa: E402
 
-from lib import (aggregate, batch, claims, errors, frictionmethods, h5schema, params, replicas, results,  # noqa: E402
-                 rheology, stats, summary)
-from lib import scene as scene_lib  # noqa: E402
+from lib import (aggregate, batch, claims, errors, frictionmethods, h5schema, params,  # noqa: E402
+                 replicas, results, rheology, summary)
 
 STUDY = os.path.join(ROOT, "docs", "study.md")
 BENCHMARK = os.path.join(ROOT, "docs", "benchmark.md")
@@ -40,17 +41,6 @@ CELL_RESULTS = os.path.join(ROOT, "campaigns", "results", "cell")
 #: the paper's mixtures (section 2): D_r x S_r
 PAPER_DR, PAPER_SR = (2, 3, 4, 6, 8), (0.25, 0.5, 0.75)
 THETA = 17.0
-
-
-def pm(x, e, digits=2):
-    """'x ± e' with ``digits`` significant figures on the error's scale; '–' for NaN."""
-    if x is None or not math.isfinite(x):
-        return "–"
-    if e is None or not math.isfinite(e) or e <= 0:
-        return f"{x:.4g}"
-    decimals = max(0, digits - 1 - int(math.floor(math.log10(e))))
-    decimals = min(decimals, 6)
-    return f"{x:.{decimals}f} ± {e:.{decimals}f}"
 
 
 def load(dirs):
@@ -251,151 +241,6 @@ def claims_table(by_key, fits=None, all_runs=None):
     return "\n".join(["| claim | measure | per mixture | verdict |", "|---|---|---|---|"] + rows)
 
 
-def replica_table(runs):
-    """Markdown: scene x quantity -> replicas, mean, scatter, mean stated error, their ratio with
-    its 95 % range and chi2/dof against its expected range; stated errors before (the
-    correlation-widened block errors) and after the error model (lib.errors)."""
-    groups = replicas.group((r.attrs, r) for _, r in runs)
-    lines = ["| scene | quantity | R | mean | scatter | stated error before | ratio before (95 %) "
-             "| χ²/dof before (expected 95 %) | stated error after | ratio after |",
-             "|" + "---|" * 10]
-    pooled = {q: [] for q in replicas.QUANTITIES}
-    for key, members in sorted(groups.items(), key=lambda kv: str(kv[0])):
-        if len(members) < 2:
-            continue
-        a = members[0].attrs
-        scene = params.mixture_name(a["Dr"], a["Sr"]) + f" {a['theta']:g}°"
-        raw = [summary.flow_summary(r, honest=False) for r in members]
-        hon = [summary.flow_summary(r) for r in members]
-        for q in replicas.QUANTITIES:
-            before = replicas.scatter([s[q] for s in raw], [s[q + "_err"] for s in raw])
-            after = replicas.scatter([s[q] for s in hon], [s[q + "_err"] for s in hon])
-            if before.n < 2:
-                continue
-            pooled[q].append(before)
-            lines.append(f"| {scene} | {q} | {before.n} | {before.mean:.4g} | {before.scatter:.2g} "
-                         f"| {before.err_mean:.2g} | {before.ratio:.2f} ({before.ratio_lo:.2f}–"
-                         f"{before.ratio_hi:.2f}) | {before.chi2 / before.dof:.2f} "
-                         f"({before.chi2_lo:.2f}–{before.chi2_hi:.2f}) | {after.err_mean:.2g} | "
-                         f"{after.ratio:.2f} |")
-    lines += ["", "Pooled over the scenes (before the error model): the factor k = √(Σχ²/Σdof) "
-              "by which the stated errors fall short, with its 95 % range:", "",
-              "| quantity | scenes | k | 95 % range |", "|---|---|---|---|"]
-    for q, sc in pooled.items():
-        if sc:
-            k, lo, hi = replicas.pooled_factor(sc)
-            lines.append(f"| {q} | {len(sc)} | {k:.2f} | {lo:.2f}–{hi:.2f} |")
-    return "\n".join(lines)
-
-
-def _blocking_growth(run, s, counts=(20, 4)):
-    """Plain block error of <v_x> over the run's window with counts[1] blocks over that with
-    counts[0]: about 1 when the flow forgets faster than the longer blocks, larger when slow
-    drifts outlast the blocks (then no error from this window can see them)."""
-    t = np.asarray(run.timeseries["t"])
-    w = np.asarray(run.timeseries["vx_mean"])[(t >= s["t_from"] - 1e-9) & (t <= s["t_to"] + 1e-9)]
-    if len(w) < 2 * counts[0]:
-        return math.nan
-    err = [stats.block_error([w[b].mean() for b in stats.block_slices(len(w), n)]) for n in counts]
-    return float(err[1] / err[0])
-
-
-def replica_scenes(runs):
-    """{quantity: [(values, stated errors before the error model), ...]}, one pair per scene
-    with at least two replicas: what lib.replicas.calibrate takes."""
-    out = {q: [] for q in replicas.QUANTITIES}
-    for members in replicas.group((r.attrs, r) for _, r in runs).values():
-        if len(members) < 2:
-            continue
-        raw = [summary.flow_summary(r, honest=False) for r in members]
-        for q in replicas.QUANTITIES:
-            out[q].append((np.array([x[q] for x in raw]), np.array([x[q + "_err"] for x in raw])))
-    return out
-
-
-def error_model_table(runs):
-    """Markdown: per quantity, the pooled chi2/dof of the replicas against their stated errors,
-    its 95 % upper bound, the floor the replicas call for and the one in force (lib.errors)."""
-    scenes = replica_scenes(runs)
-    wanted = replicas.calibrate(scenes)
-    lines = ["| quantity | scenes | pooled χ²/dof | 95 % upper bound | floor from the replicas "
-             "| floor in force (lib/errors.py) |", "|---|---|---|---|---|---|"]
-    for q, sc in scenes.items():
-        st = [replicas.scatter(x, e) for x, e in sc]
-        st = [x for x in st if x.dof > 0 and math.isfinite(x.chi2)]
-        if not st:
-            continue
-        chi2, dof = sum(x.chi2 for x in st), sum(x.dof for x in st)
-        bound = float(replicas.sps.chi2.ppf(0.975, dof) / dof)
-        lines.append(f"| {q} | {len(st)} | {chi2 / dof:.2f} | {bound:.2f} | "
-                     f"{wanted.get(q, 0):.2g} | {errors.FLOOR.get(q, 0):.2g} |")
-    return "\n".join(lines)
-
-
-def crossval_table(runs):
-    """Markdown: the error model tested out of sample. For each scene with replicas, the
-    floors are calibrated on the other scenes only (lib.replicas.calibrate) and applied to this
-    one; its replica scatter over the mean stated error is given before any floor, with the
-    floor in force (calibrated on every scene, in sample) and with the left-out floor."""
-    scenes = {}
-    for key, members in sorted(replicas.group((r.attrs, r) for _, r in runs).items(),
-                               key=lambda kv: str(kv[0])):
-        if len(members) >= 2:
-            a = members[0].attrs
-            name = params.mixture_name(a["Dr"], a["Sr"]) + f" {a['theta']:g}°"
-            raw = [summary.flow_summary(r, honest=False) for r in members]
-            scenes[name] = {q: (np.array([x[q] for x in raw]), np.array([x[q + "_err"] for x in raw]))
-                            for q in replicas.QUANTITIES}
-    if len(scenes) < 2:
-        return "Needs replicas of two scenes or more."
-    lines = ["| scene left out | quantity | ratio, no floor | floor in force | ratio | floor from "
-             "the other scenes | ratio out of sample |", "|---|---|---|---|---|---|---|"]
-    for name, own in scenes.items():
-        others = {q: [sc[q] for n, sc in scenes.items() if n != name] for q in replicas.QUANTITIES}
-        left_out = replicas.calibrate(others)
-        for q in ("I_D", "vx_mean", "y_large"):
-            x, e = own[q]
-            if np.isfinite(x).sum() < 2:           # no large grains in the mono layer
-                continue
-            ratio = lambda f: replicas.scatter(x, np.hypot(e, f * np.abs(x))).ratio  # noqa: E731
-            f_in, f_out = errors.FLOOR.get(q, 0.0), left_out.get(q, 0.0)
-            lines.append(f"| {name} | {q} | {ratio(0.0):.2f} | {f_in:.2g} | {ratio(f_in):.2f} | "
-                         f"{f_out:.2g} | {ratio(f_out):.2f} |")
-    return "\n".join(lines)
-
-
-def replica_diagnostics(runs):
-    """Markdown: per replica of each scene, its averaging window, the correlation widening,
-    the blocking growth of <v_x>'s error, its basal slip and its bed's roughness (mean height
-    of a unit disk resting in the bed's gaps, lib.scene.bed_dips); then, across the replicas,
-    how <v_x> and <I_D> go with the bed and the slip (Pearson r)."""
-    groups = replicas.group((r.attrs, r) for _, r in runs)
-    lines = ["| scene | seed | window (t0) | tau_vx (t0) | widening | blocking growth "
-             "| ⟨I_𝒟⟩ | ⟨v_x⟩ | basal slip | bed dip (d_s) |", "|" + "---|" * 10]
-    corr = []
-    for key, members in sorted(groups.items(), key=lambda kv: str(kv[0])):
-        if len(members) < 2:
-            continue
-        a = members[0].attrs
-        scene = params.mixture_name(a["Dr"], a["Sr"]) + f" {a['theta']:g}°"
-        vals = []
-        for r in sorted(members, key=lambda r: r.attrs["seed"]):
-            s = summary.flow_summary(r, honest=False)
-            dip = float(np.mean(scene_lib.bed_dips(r.final.bed))) if r.final is not None else math.nan
-            vals.append((s["vx_mean"], s["I_D"], s["vx_slip"], dip))
-            lines.append(f"| {scene} | {r.attrs['seed']} | {s['t_from']:.0f}–{s['t_to']:.0f} | "
-                         f"{s['tau_vx']:.0f} | {s['err_factor']:.2f} | {_blocking_growth(r, s):.2f} | "
-                         f"{pm(s['I_D'], s['I_D_err'])} | {pm(s['vx_mean'], s['vx_mean_err'])} | "
-                         f"{pm(s['vx_slip'], s['vx_slip_err'])} | {dip:.4f} |")
-        v = np.array(vals)
-        r_of = lambda i, j: float(np.corrcoef(v[:, i], v[:, j])[0, 1]) if len(v) > 2 else math.nan  # noqa: E731
-        corr.append(f"| {scene} | {len(v)} | {r_of(0, 3):+.2f} | {r_of(0, 2):+.2f} | "
-                    f"{r_of(1, 2):+.2f} | {r_of(1, 3):+.2f} |")
-    lines += ["", "| scene | R | r(⟨v_x⟩, bed dip) | r(⟨v_x⟩, slip) | r(⟨I_𝒟⟩, slip) "
-              "| r(⟨I_𝒟⟩, bed dip) |", "|---|---|---|---|---|---|"] + corr
-    return "\n".join(lines)
-
-
 #: quantities of the halves check (few large grains): the flow's level, the large grains'
 #: height (the slowest to settle with few of them) and the mean velocity
 HALVES = ("I_D", "y_large", "vx_mean")
@@ -558,104 +403,6 @@ def cost_table(runs, ramps):
     return "\n".join(lines)
 
 
-def steadiness_of_ramps(runs, ramps):
-    """{(mixture key, method): largest |z| of the method's ramp windows against the steady runs
-    of the mixture inside the ramp's range} (analysis/ramp_vs_steady.compare, of <I_D> and
-    <mu*>, the replicas at one slope as one measurement: per_slope); NaN where no steady run
-    lies inside a ramp's range. ``runs``: [(path, Run)],
-    ``ramps``: [(path, ramp attributes)]."""
-    by_method, steady = {}, {}
-    for f, a in ramps:
-        method = frictionmethods.method_of("ramp", a)
-        if method:
-            by_method.setdefault((friction_law.mixture(a), method), []).append(f)
-    for f, run in runs:             # compare() keeps those inside each ramp's range
-        steady.setdefault(friction_law.mixture(run.attrs), []).append(f)
-    out = {}
-    for (key, method), paths in by_method.items():
-        zs = [abs(r[q]) for p in paths
-              for r in ramp_vs_steady.per_slope(ramp_vs_steady.compare(p, steady.get(key, []))[1])
-              for q in ("z_I_D", "z_mu_star")]
-        out[(key, method)] = max(zs) if zs else math.nan
-    return out
-
-
-def method_rows(pts, fits, costs, z_steady=None):
-    """[{key, method, fit, cost, wall, z_phi, z_b, z_steady, b_exact}] for every mixture with a
-    ramp method fitted: its fits by each method (lib/frictionmethods.py), the marginal cost in
-    core-seconds (work at the unloaded rate, and wall time), the differences from the slow
-    ramp (method a) in combined standard errors, and ``z_steady`` {(key, method): largest |z|
-    of a ramp method's windows against the steady runs} (0 for method c, the reference);
-    ``b_exact`` the b of the same points fitted with I_D taken as exact."""
-    z_steady = z_steady or {}
-    fit_of = {((r["Dr"], r["Sr"]), r["kind"]): r for r in fits}
-    # the same points fitted as if I_D were exact: what regression dilution does to b
-    exact = {((r["Dr"], r["Sr"]), r["kind"]): r
-             for r in friction_law.fit_groups([p[:4] + (0.0,) + p[5:] for p in pts])}
-    keys = sorted({k for k, m in fit_of if m in ("a", "b")})
-    rows = []
-    for key in keys:
-        spent = {m: v for (k, m), v in costs.items() if k == key}
-        ref = fit_of.get((key, "a"))
-        for method in frictionmethods.METHODS:
-            f = fit_of.get((key, method))
-            if f is None:
-                continue
-            z = {q: ((f[q] - ref[q]) / math.hypot(f[q + "_err"], ref[q + "_err"])
-                     if ref is not None and method != "a" else (0.0 if method == "a" else math.nan))
-                 for q in ("phi", "b")}
-            wall, work = frictionmethods.marginal_cost(method, spent)
-            rows.append(dict(key=key, method=method, fit=f, phi_err=f["phi_err"],
-                             b_err=f["b_err"], cost=work, wall=wall,
-                             z_phi=z["phi"], z_b=z["b"], b_exact=exact[(key, method)]["b"],
-                             z_steady=0.0 if method == "c" else z_steady.get((key, method), math.nan),
-                             slopes=sorted({round(p[2], 1) for p in pts
-                                            if p[0] == key and p[1] == method})))
-    return rows
-
-
-def to_target(row):
-    """Factor on a method's work that brings its phi and b errors to the targets, errors
-    falling as 1/sqrt(work) (averaging time): the larger of (err / target)^2, at least 1."""
-    t = frictionmethods.TARGET
-    return max(1.0, (row["phi_err"] / t["phi_err"]) ** 2, (row["b_err"] / t["b_err"]) ** 2)
-
-
-def methods_table(pts, fits, costs, z_steady):
-    """Markdown: the friction-law methods compared (issue 11, section 2) and the choice."""
-    rows = method_rows(pts, fits, costs, z_steady)
-    if not rows:
-        return "No mixture has a ramp-measured law yet: the comparison is not measured."
-    lines = ["| mixture | method | points | slopes (deg) | cost (core-min): work, wall | φ | b "
-             "| χ²/dof | φ − φ_a (σ) | b − b_a (σ) | ramp windows against the steady runs: largest abs(z) "
-             "| b with I_D taken as exact | work to reach the targets (core-min) |",
-             "|" + "---|" * 13]
-    for r in rows:
-        f, key = r["fit"], r["key"]
-        name = params.mixture_name(*key)
-        span = f"{min(r['slopes']):g}–{max(r['slopes']):g}" if len(r["slopes"]) > 3 else \
-            ", ".join(f"{t:g}" for t in r["slopes"])
-        chi = f"{f['chi2'] / f['dof']:.2f}" if f["dof"] > 0 else "–"
-        zs = ["–" if not math.isfinite(r[q]) else ("ref." if r["method"] == "a" else f"{r[q]:+.1f}")
-              for q in ("z_phi", "z_b")]
-        quasi = "ref." if r["method"] == "c" else f"{r['z_steady']:.1f}"
-        lines.append(f"| {name} | {r['method']}: {frictionmethods.METHODS[r['method']]} | "
-                     f"{f['n']} | {span} | {r['cost'] / 60:.0f}, {r['wall'] / 60:.0f} | "
-                     f"{pm(f['phi'], f['phi_err'])} | "
-                     f"{pm(f['b'], f['b_err'])} | {chi} | {zs[0]} | {zs[1]} | {quasi} | "
-                     f"{r['b_exact']:.3f} | {r['cost'] * to_target(r) / 60:.0f} |")
-    best, why = frictionmethods.choose(rows)
-    lines += ["", f"Targets: φ to ±{frictionmethods.TARGET['phi_err']:g} and b to "
-              f"±{frictionmethods.TARGET['b_err']:g} (one standard error). The top slope is "
-              f"{frictionmethods.THETA_TOP:g}° or, for a mixture that does not flow steadily "
-              f"there, the highest slope where it does (`lib.frictionmethods.law_slopes`; "
-              f"the slopes column). Choice: "
-              + (f"**method {best}** ({why})." if best else f"none yet ({why}).")
-              + f" The campaign measures every mixture's law by method "
-              f"{frictionmethods.CAMPAIGN} (`lib.frictionmethods.CAMPAIGN`)."]
-    return "\n".join(lines)
-
-
 def blocks(dirs, cell=CELL_RESULTS):
     """{(file, block name): markdown} of every generated block, from the results folders
     ``dirs`` and the folder of runs in a longer cell ``cell`` (if it exists)."""
@@ -678,34 +425,18 @@ def blocks(dirs, cell=CELL_RESULTS):
     return {
         (STUDY, "mixtures"): mixtures_table(runs, fits),
         (STUDY, "claims"): claims_table(steady, fits, runs),
-        (STUDY, "friction-methods"): methods_table(pts, fits, costs, steadiness_of_ramps(runs, ramps)),
+        (STUDY, "friction-methods"): method_tables.methods_table(
+            pts, fits, costs, method_tables.steadiness_of_ramps(runs, ramps)),
         (STUDY, "cost"): cost_table(runs + cell_runs, ramps),
         (STUDY, "few-large"): halves_table(runs),
         (STUDY, "cell"): cell_table(cell_runs, steady),
         (STUDY, "unsteady"): unsteady_table(runs),
         (STUDY, "data"): "; ".join(size_text) + ".",
-        (BENCHMARK, "replicas"): replica_table(runs),
-        (BENCHMARK, "replica-diagnostics"): replica_diagnostics(runs),
-        (BENCHMARK, "error-model"): error_model_table(runs),
-        (BENCHMARK, "error-model-crossval"): crossval_table(runs),
+        (BENCHMARK, "replicas"): replica_tables.replica_table(runs),
+        (BENCHMARK, "replica-diagnostics"): replica_tables.replica_diagnostics(runs),
+        (BENCHMARK, "error-model"): replica_tables.error_model_table(runs),
+        (BENCHMARK, "error-model-crossval"): replica_tables.crossval_table(runs),
     }
-
-
-def fill(text, name, body):
-    """``text`` with the block ``name`` replaced by ``body``; ValueError if it has no block."""
-    begin, end = f"<!-- generated:{name} -->", f"<!-- /generated:{name} -->"
-    pattern = re.compile(re.escape(begin) + r".*?" + re.escape(end), re.S)
-    if not pattern.search(text):
-        raise ValueError(f"no block {begin} ... {end}")
-    return pattern.sub(lambda _: f"{begin}\n{body}\n{end}", text)
-
-
-def hand_numbers(text):
-    """Decimal numbers outside generated blocks and code of a markdown text (lines)."""
-    text = re.sub(r"<!-- generated:([\w-]+) -->.*?<!-- /generated:\1 -->", "", text, flags=re.S)
-    text = re.sub(r"```.*?```", "", text, flags=re.S)
-    text = re.sub(r"`[^`]*`", "", text)
-    return [ln for ln in text.splitlines() if re.search(r"\d\.\d", ln)]
 
 
 def main(argv=None):

@@ -5,7 +5,7 @@ import sys
 
 import pytest
 
-from analysis import study_docs
+from analysis import markdown, method_tables, replica_tables, study_docs
 from tests.conftest import ROOT
 
 
@@ -19,14 +19,14 @@ def test_a_hand_written_number_is_found_and_generated_ones_are_not():
     text = ("We find 0.0341 here.\n<!-- generated:x -->\n| 0.12 |\n<!-- /generated:x -->\n"
             "<!-- generated:few-large -->\n| 3.24 |\n<!-- /generated:few-large -->\n"
             "`tAvg=0.5` and θ = 17° are fine\n```\nrun 2.5\n```\n")
-    assert study_docs.hand_numbers(text) == ["We find 0.0341 here."]
+    assert markdown.hand_numbers(text) == ["We find 0.0341 here."]
 
 
 def test_fill_replaces_one_block_and_refuses_a_missing_one():
     text = "a\n<!-- generated:t -->\nold\n<!-- /generated:t -->\nb"
-    assert study_docs.fill(text, "t", "new") == "a\n<!-- generated:t -->\nnew\n<!-- /generated:t -->\nb"
+    assert markdown.fill(text, "t", "new") == "a\n<!-- generated:t -->\nnew\n<!-- /generated:t -->\nb"
     with pytest.raises(ValueError, match="no block"):
-        study_docs.fill(text, "u", "x")
+        markdown.fill(text, "u", "x")
 
 
 def test_tables_from_synthetic_results_of_two_seeds(tmp_path):
@@ -111,7 +111,7 @@ def test_a_continuation_takes_the_row_of_a_run_not_steady_and_a_longer_cell_is_c
 def test_the_error_model_in_force_is_the_one_the_committed_replicas_give():
     from lib import errors, replicas
     runs = study_docs.load(study_docs.DEFAULT_RESULTS)
-    assert replicas.calibrate(study_docs.replica_scenes(runs)) == errors.FLOOR
+    assert replicas.calibrate(replica_tables.replica_scenes(runs)) == errors.FLOOR
 
 
 def test_the_campaign_friction_method_is_the_one_the_committed_comparison_chooses():
@@ -124,7 +124,7 @@ def test_the_campaign_friction_method_is_the_one_the_committed_comparison_choose
     files = sorted(glob.glob(os.path.join(d, "*.h5")) + glob.glob(os.path.join(d, "ramps", "*.h5")))
     costs = {}
     pts = friction_law.load_points(files, costs=costs)
-    best, why = frictionmethods.choose(study_docs.method_rows(pts, friction_law.fit_groups(pts), costs))
+    best, why = frictionmethods.choose(method_tables.method_rows(pts, friction_law.fit_groups(pts), costs))
     assert best in (None, frictionmethods.CAMPAIGN), why
 
 
