@@ -300,10 +300,16 @@ def test_estimate_counts_a_run_not_steady_as_done_and_plans_the_law_from_its_con
     lines = res.stdout.splitlines()
     assert lines[0].endswith("0.00 core-h (done)") and "law run" not in lines[1]
     assert lines[1].startswith("line 3:") and not lines[1].endswith("(done)")
-    assert [ln.split(":")[0].strip() for ln in lines[2:4]] == ["law run at 19 deg",
-                                                               "law run at 21 deg"]
+    assert sorted(ln.split(":")[0].strip() for ln in lines[2:4]) == ["law run at 19 deg",
+                                                                     "law run at 21 deg"]
     assert all(ln.endswith("after line 3") for ln in lines[2:4])
     assert lines[4].startswith("line 4:") and "law run" not in lines[5]   # 19 deg: a law run
+    fresh = subprocess.run(["/usr/bin/python3", os.path.join(ROOT, "campaigns", "estimate"),
+                            str(table), "--laws", "--cores", "1"], capture_output=True,
+                           text=True, cwd=ROOT, timeout=120)
+    assert fresh.returncode == 0, fresh.stderr
+    assert fresh.stdout.count("law run") == 2       # from the continuation only, not its init
+    assert "after line 3" in fresh.stdout and "after line 2" not in fresh.stdout
 
 
 # --- on a real one-node SLURM -------------------------------------------------------------
