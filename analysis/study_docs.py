@@ -18,6 +18,8 @@ import dataclasses
 import glob
 import math
 import os
+import re
+import subprocess
 import sys
 import tempfile
 
@@ -33,6 +35,8 @@ from lib import (aggregate, batch, claims, errors, frictionmethods, h5schema, pa
 
 STUDY = os.path.join(ROOT, "docs", "study.md")
 BENCHMARK = os.path.join(ROOT, "docs", "benchmark.md")
+CLUSTER = os.path.join(ROOT, "docs", "cluster.md")
+PAPER_TABLE = os.path.join(ROOT, "campaigns", "paper.table")
 FIGDIR = os.path.join(ROOT, "docs", "study")
 DEFAULT_RESULTS = [os.path.join(ROOT, "campaigns", "results", "paper")]
 PAPER_L = params.defaults()["L"]        #: d_s, the paper's cell length (period 50 d_s)
@@ -403,6 +407,26 @@ def cost_table(runs, ramps):
     return "\n".join(lines)
 
 
+def estimate_block(table=PAPER_TABLE):
+    """Markdown: what campaigns/estimate says of the paper's campaign from scratch (its rows
+    with their laws, then with the slow ramps too) on 2 cores and on the cores that reach its
+    critical path: the numbers follow the table instead of being copied."""
+    def estimate(*args):
+        out = subprocess.run([sys.executable, os.path.join(ROOT, "campaigns", "estimate"), table,
+                              *args], capture_output=True, text=True, check=True).stdout
+        return out.strip().splitlines()[-2:]
+
+    lines = []
+    for extra in (["--laws"], ["--laws", "--ramps"]):
+        total, _ = estimate(*extra, "--cores", "2")
+        cores = re.search(r"--array-limit (\d+)", estimate(*extra, "--cores", "2")[1]).group(1)
+        wide, slurm_line = estimate(*extra, "--cores", cores)
+        name = "`campaigns/estimate campaigns/paper.table " + " ".join(extra)
+        lines += [f"- {name} --cores 2`: {total}", f"- {name} --cores {cores}`: {wide}; "
+                  f"{slurm_line}"]
+    return "\n".join(lines)
+
+
 def blocks(dirs, cell=CELL_RESULTS):
     """{(file, block name): markdown} of every generated block, from the results folders
     ``dirs`` and the folder of runs in a longer cell ``cell`` (if it exists)."""
@@ -432,6 +456,7 @@ def blocks(dirs, cell=CELL_RESULTS):
         (STUDY, "cell"): cell_table(cell_runs, steady),
         (STUDY, "unsteady"): unsteady_table(runs),
         (STUDY, "data"): "; ".join(size_text) + ".",
+        (CLUSTER, "paper-estimate"): estimate_block(),
         (BENCHMARK, "replicas"): replica_tables.replica_table(runs),
         (BENCHMARK, "replica-diagnostics"): replica_tables.replica_diagnostics(runs),
         (BENCHMARK, "error-model"): replica_tables.error_model_table(runs),
