@@ -11,7 +11,7 @@ from analysis import friction_law, ramp_vs_steady  # noqa: E402
 from analysis.markdown import pm  # noqa: E402
 from lib import frictionmethods, params  # noqa: E402
 
-__all__ = ["steadiness_of_ramps", "method_rows", "to_target", "methods_table"]
+__all__ = ["steadiness_of_ramps", "method_rows", "to_target", "methods_table", "laws_table"]
 
 
 def steadiness_of_ramps(runs, ramps):
@@ -110,3 +110,29 @@ def methods_table(pts, fits, costs, z_steady):
               + f" The campaign measures every mixture's law by method "
               f"{frictionmethods.CAMPAIGN} (`lib.frictionmethods.CAMPAIGN`)."]
     return "\n".join(lines)
+
+
+def laws_table(pts, fits, costs):
+    """Markdown: every mixture's law by the campaign's method (lib.frictionmethods.CAMPAIGN):
+    points and slopes, φ, b, χ²/dof, whether it meets the targets, the work its law runs took
+    (lib.frictionmethods.marginal_cost, core-minutes at the unloaded rate) and the work that
+    would reach the targets (:func:`to_target`)."""
+    method = frictionmethods.CAMPAIGN
+    t = frictionmethods.TARGET
+    lines = ["| mixture | points | slopes (deg) | φ | b | χ²/dof | meets φ ± "
+             f"{t['phi_err']:g}, b ± {t['b_err']:g} | work (core-min) | work to reach the "
+             "targets (core-min) |", "|" + "---|" * 9]
+    for f in (r for r in fits if r["kind"] == method):
+        key = (f["Dr"], f["Sr"])
+        spent = {m: v for (k, m), v in costs.items() if k == key}
+        work = frictionmethods.marginal_cost(method, spent)[1] / 60
+        ok = (f["phi_err"] <= t["phi_err"], f["b_err"] <= t["b_err"])
+        meets = "yes" if all(ok) else ("b no" if ok[0] else "φ no" if ok[1] else "no")
+        slopes = sorted({round(p[2], 1) for p in pts if p[0] == key and p[1] == method})
+        lines.append(f"| {params.mixture_name(*key)} | {f['n']} | "
+                     f"{', '.join(f'{x:g}' for x in slopes)} | {pm(f['phi'], f['phi_err'])} | "
+                     f"{pm(f['b'], f['b_err'])} | "
+                     f"{f['chi2'] / f['dof'] if f['dof'] > 0 else math.nan:.2f} | {meets} | "
+                     f"{work:.0f} | {work * to_target(f):.0f} |")
+    return "\n".join(lines) if len(lines) > 2 else "No law measured yet."
+

@@ -451,6 +451,7 @@ def blocks(dirs, cell=CELL_RESULTS):
         (STUDY, "claims"): claims_table(steady, fits, runs),
         (STUDY, "friction-methods"): method_tables.methods_table(
             pts, fits, costs, method_tables.steadiness_of_ramps(runs, ramps)),
+        (STUDY, "laws"): method_tables.laws_table(pts, fits, costs),
         (STUDY, "cost"): cost_table(runs + cell_runs, ramps),
         (STUDY, "few-large"): halves_table(runs),
         (STUDY, "cell"): cell_table(cell_runs, steady),
