@@ -58,8 +58,13 @@ def load(dirs):
 
 
 def _start(a):
+    """How a run started: its deposit, 'continued' (lib.aggregate.is_continuation), or the
+    steady state of another slope it was started from (a friction-law run)."""
     if a.get("init"):
-        return "continued"
+        if aggregate.is_continuation(a):
+            return "continued"
+        th = float(a.get("init_theta", math.nan))
+        return f"from {th:g}°" if math.isfinite(th) else "from a steady state"
     return "graded" if a.get("graded") else ("layered" if a.get("layered") else "random")
 
 
@@ -295,14 +300,14 @@ UNSTEADY_WINDOW = 200.0     #: t0, the windows of unsteady_table (the detector's
 
 
 def unsteady_table(runs):
-    """Markdown: each complete run at THETA from a deposit that is not steady by its cap, with
-    the mean velocity and the large grains' height (lib.h5schema.TIMESERIES vx_mean, y_large)
-    over successive windows of UNSTEADY_WINDOW t0: what the detector saw."""
+    """Markdown: each complete run that is not steady by its cap (a profile run, its
+    continuation or a friction-law run), with the mean velocity and the large grains' height
+    (lib.h5schema.TIMESERIES vx_mean, y_large) over successive windows of UNSTEADY_WINDOW t0:
+    what the detector saw."""
     lines = []
     for path, run in runs:
         a, ts = run.attrs, run.timeseries
-        if (a.get("init") or a["status"] != "complete" or a["steady"] != "not steady"
-                or abs(a["theta"] - THETA) > 1e-6):
+        if a["status"] != "complete" or a["steady"] != "not steady":
             continue
         t = ts["t"]
         edges = UNSTEADY_WINDOW * np.arange(int(round(a["t_reached"] / UNSTEADY_WINDOW)) + 1)
@@ -314,10 +319,10 @@ def unsteady_table(runs):
         if not lines:
             lines = [f"| run | windows of {UNSTEADY_WINDOW:g} t0 from t = 0 | mean v_x (√(g d_s)) "
                      f"| large grains' y (d_s) |", "|---|---|---|---|"]
-        lines.append(f"| {params.mixture_name(a['Dr'], a['Sr'])} seed {a['seed']} "
-                     f"({_start(a)}, {a['t_reached']:.0f} t0) | {len(edges) - 1} | "
+        lines.append(f"| {params.mixture_name(a['Dr'], a['Sr'])} seed {a['seed']} at "
+                     f"{a['theta']:g}° ({_start(a)}, {a['t_reached']:.0f} t0) | {len(edges) - 1} | "
                      f"{', '.join(cells['v_x'])} | {', '.join(cells['y_large'])} |")
-    return "\n".join(lines) if lines else "Every run at 17° from a deposit is steady."
+    return "\n".join(lines) if lines else "Every complete run is steady."
 
 
 def cell_table(cell_runs, steady):

@@ -91,7 +91,8 @@ def test_a_continuation_takes_the_row_of_a_run_not_steady_and_a_longer_cell_is_c
     gen = study_docs.blocks([str(tmp_path / "p")], cell=str(tmp_path / "none"))
     assert "| 3 | 0.25 | graded | not steady | – / 2000 |" in gen[(study_docs.STUDY, "mixtures")]
     assert gen[(study_docs.STUDY, "cell")] == "No run in a longer cell yet."
-    assert "| Dr 3 Sr 0.25 seed 1 (graded, 2000 t0) | 10 |" in gen[(study_docs.STUDY, "unsteady")]
+    assert "| Dr 3 Sr 0.25 seed 1 at 17° (graded, 2000 t0) | 10 |" in gen[
+        (study_docs.STUDY, "unsteady")]
     write(tmp_path / "p" / "cont.h5", graded=0, init="first.h5", init_theta=17.0,
           t_reached=700.0, wall_time=300.0)
     write(tmp_path / "c" / "long.h5", L=100.0, wall_time=1200.0)
