@@ -37,7 +37,6 @@ class Queue:
         self.launch, self.stop, self.complete, self.replan = launch, stop, complete, replan
         self.cost, self.deadline, self.until, self.clock = cost, deadline, until, clock
         self.say = say or (lambda text, error=False: None)
-        self.kept_failed = list(kept_failed)
         self.running, self.done, self.later = [], [], []
         self.failed = list(kept_failed)
 

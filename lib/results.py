@@ -23,8 +23,7 @@ from . import h5schema, inputs, summary
 from .scene import Bed, Grains, Start
 
 __all__ = ["finished", "kind_of", "state", "run_status", "complete", "failed_before",
-           "ended_unsteady",
-           "upgraded", "start_to_npz", "start_from_npz", "bring", "sizes"]
+           "ended_unsteady", "upgraded", "start_to_npz", "start_from_npz", "bring", "sizes"]
 
 
 def kind_of(path):

@@ -36,8 +36,8 @@ from . import batch, contact, h5schema, inputs, params, rheology, summary
 from .profiles import ProfileAccumulator, widen_errors
 
 __all__ = ["checked_params", "check_out", "existing", "start_of_init", "InitStart",
-           "read_result",           "Checkpoints", "Saved", "resume_conflicts", "Clock", "assemble", "i_d_from",
-           "write_result", "guarded_write", "result_bytes", "WriteFailure", "FAIL_WRITE_ENV",
+           "read_result", "Checkpoints", "Saved", "resume_conflicts", "Clock", "assemble",
+           "i_d_from", "write_result", "guarded_write", "result_bytes", "WriteFailure", "FAIL_WRITE_ENV",
            "git_commit"]
 
 #: set to anything in the environment, the result writer fails as a full disk would (tests)
@@ -351,8 +351,8 @@ def assemble(p, meta, cal, policy, series, acc, large, status, clock, final, ver
 
     p : validated parameters; meta : dict (N_bed, nu_deposit; init_theta with init=) of the
     scene; cal : lib.contact.Calibration; policy : lib.runpolicy.RunPolicy; series :
-    {TIMESERIES name: list}; acc : lib.profiles.ProfileAccumulator; large : (N,) bool; status : 'complete' or
-    'failed: ...'; clock : :class:`Clock`; final : lib.scene.Start or None; versions : dict
+    {TIMESERIES name: list}; acc : lib.profiles.ProfileAccumulator; large : (N,) bool;
+    status : 'complete' or 'failed: ...'; clock : :class:`Clock`; final : lib.scene.Start or None; versions : dict
     (yade_version, git_commit).
     """
     ts = {k: np.asarray(v, float) for k, v in series.items()}

@@ -159,7 +159,7 @@ def main(argv):
             print(f"{out} is already complete: nothing to resume", flush=True)
             return 0
         resuming = bool(p["resume"]) and ckpts.exists()
-        start = None if resuming else runfiles.start_of_init(p)
+        init = None if resuming else runfiles.start_of_init(p)
         saved, notes = ckpts.resume(p, state.load_scene) if resuming else (None, [])
     except (params.ParamError, ValueError, OSError) as err:
         print(f"chute.py: refused: {err}", file=sys.stderr, flush=True)
@@ -178,8 +178,8 @@ def main(argv):
     else:
         if ckpts.exists():                          # overwrite=1: the run being replaced
             ckpts.remove()
-        init = start
-        if init is not None:        # a schema-1 result: from its YADE scene
+        start = None
+        if init is not None:        # a schema-1 result starts from its YADE scene
             start = init.value if init.kind == "arrays" else state.start_from_scene(init.value)
             print(f"chute: starting from the final state of {p['init']} at {init.theta:g} deg "
                   f"(t restarts at 0)", flush=True)
