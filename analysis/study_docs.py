@@ -423,8 +423,8 @@ def estimate_block(table=PAPER_TABLE):
 
     lines = []
     for extra in (["--laws"], ["--laws", "--ramps"]):
-        total, _ = estimate(*extra, "--cores", "2")
-        cores = re.search(r"--array-limit (\d+)", estimate(*extra, "--cores", "2")[1]).group(1)
+        total, on_two = estimate(*extra, "--cores", "2")
+        cores = re.search(r"--array-limit (\d+)", on_two).group(1)
         wide, slurm_line = estimate(*extra, "--cores", cores)
         name = "`campaigns/estimate campaigns/paper.table " + " ".join(extra)
         lines += [f"- {name} --cores 2`: {total}", f"- {name} --cores {cores}`: {wide}; "
