@@ -59,11 +59,14 @@ def load(dirs):
 
 def _start(a):
     """How a run started: its deposit, 'continued' (lib.aggregate.is_continuation), or the
-    steady state of another slope it was started from (a friction-law run)."""
+    steady state of another slope it was started from (a friction-law run; 'continued, from
+    17°' for one continued at its slope, lib.frictionmethods.continuation)."""
     if a.get("init"):
         if aggregate.is_continuation(a):
             return "continued"
         th = float(a.get("init_theta", math.nan))
+        if abs(th - float(a["theta"])) < 1e-6:      # a law run continued (frictionmethods)
+            return f"continued, from {aggregate.deposit_theta(a):g}°"
         return f"from {th:g}°" if math.isfinite(th) else "from a steady state"
     return "graded" if a.get("graded") else ("layered" if a.get("layered") else "random")
 

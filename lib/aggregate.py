@@ -12,8 +12,8 @@ import numpy as np
 
 from . import frictionmethods, summary
 
-__all__ = ["COLUMNS", "summarise", "write_csv", "read_csv", "why_unusable", "is_continuation",
-           "is_own_start", "profile_rank"]
+__all__ = ["COLUMNS", "summarise", "write_csv", "read_csv", "why_unusable", "deposit_theta",
+           "is_continuation", "is_own_start", "profile_rank"]
 
 PARAM_COLUMNS = ("Dr", "Sr", "theta", "H", "L", "kn", "dtFrac", "e", "mu", "seed", "detectSteady")
 
@@ -49,13 +49,26 @@ def why_unusable(attrs, has_profiles=True):
     return ""
 
 
+def deposit_theta(attrs):
+    """The slope (deg) of the run from a deposit that a chain of ``init=`` runs began with:
+    the run's own ``theta`` without init, else its recorded ``deposit_theta``, else (written
+    before that was recorded) its ``init_theta``, NaN if it has neither."""
+    if not attrs.get("init"):
+        return float(attrs["theta"])
+    return float(attrs.get("deposit_theta", attrs.get("init_theta", math.nan)))
+
+
 def is_continuation(attrs):
-    """True for a run that continues another at its own slope (``init=`` a result at the same
-    ``theta``, recorded as ``init_theta``): more of the same flow, a profile run like its init
-    (Dr 3 Sr 1/4, not steady by its 2000 t0 cap), not a friction-law run. Runs with ``init=``
-    at another slope, and those written before ``init_theta`` was recorded, are not."""
-    return bool(attrs.get("init")) and abs(float(attrs.get("init_theta", math.nan))
-                                            - float(attrs["theta"])) < 1e-6
+    """True for a run that continues a profile run at its own slope: ``init=`` a result at the
+    same ``theta`` (``init_theta``), in a chain that began from a deposit at that slope
+    (:func:`deposit_theta`): more of the same flow, a profile run like its init (Dr 3 Sr 1/4,
+    not steady by its 2000 t0 cap). Not one: runs with ``init=`` at another slope (friction-law
+    runs), the continuation of such a run (lib.frictionmethods.plan: a law run not steady by
+    its cap), and those written before ``init_theta`` was recorded."""
+    theta = float(attrs["theta"])
+    return bool(attrs.get("init")) and all(
+        abs(float(x) - theta) < 1e-6 for x in (attrs.get("init_theta", math.nan),
+                                               deposit_theta(attrs)))
 
 
 def is_own_start(attrs):

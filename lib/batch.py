@@ -14,7 +14,7 @@ import os
 
 from . import contact, params
 
-__all__ = ["read_table", "job_params", "job_name", "result_name", "write_table",
+__all__ = ["read_table", "job_params", "job_name", "table_row", "result_name", "write_table",
            "differing_params", "job_cost", "cost_left", "ramp_cost", "RATE"]
 
 #: particle-steps per second of one core (3.0e6: measured at the default contacts and step on
@@ -116,10 +116,16 @@ def job_name(row, p):
     return os.path.basename(params.default_out(p))[:-3]
 
 
+def table_row(p):
+    """The table row (column -> text) of parameter values ``p`` (a job's ``params``): each
+    value as the Python expression YADE evaluates, ``description`` (a name) as it is."""
+    return {k: (str(v) if k == "description" else repr(v)) for k, v in p.items()}
+
+
 def result_name(p):
     """The result file name (``<name>.h5``) campaigns/run gives a row of parameter values
     ``p`` (a job's ``params``): :func:`job_name` of the row written out."""
-    row = {k: repr(v) for k, v in p.items()}
+    row = table_row(p)
     return job_name(row, job_params(row)) + ".h5"
 
 

@@ -28,8 +28,8 @@ import os
 from lib import params
 
 __all__ = ["THETA0", "THETA_TOP", "SLOPES", "RATE_SLOW", "RATE_FAST", "STEADY_STOP",
-           "CAMPAIGN", "TARGET", "LOST", "METHODS", "Job", "law_slopes", "plan",
-           "plan_folder", "is_start_slope", "ramp_name", "method_of", "marginal_cost",
+           "CONTINUE_SPAN", "CAMPAIGN", "TARGET", "STEADY", "UNSTEADY", "LOST", "METHODS", "Job",
+           "law_slopes", "continuation", "plan", "plan_folder", "is_start_slope", "ramp_name", "method_of", "marginal_cost",
            "meets", "choose"]
 
 THETA0 = 17.0               #: deg, the campaign's slope: every method starts from its steady state
@@ -40,12 +40,19 @@ RATE_FAST = 0.005           #: deg/t0, method b (800 t0 per leg)
 #: method c's stop: 3 % on <I_D> or 1500 t0 (from a steady neighbour the relaxation takes
 #: ~150 t0; mixtures with few large grains do not reach 2 % in 3000 t0: docs/study.md)
 STEADY_STOP = {"precision": 0.03, "tEnd": 1500.0}
+#: a method-c run still flowing but not steady by its cap is continued once with this many
+#: times its detection window (lib.params steadyWindow): Sr 1/4 mixtures oscillate with a
+#: period of ~1000 t0, which the default 3 x 200 t0 span sees as a trend (docs/study.md,
+#: "unsteady"); the continuation averages at least one span (tAvg = 3 windows)
+CONTINUE_SPAN = 2.0
 
 #: the method the campaign measures every mixture's law with (campaigns/reproduce): the
 #: cheapest that met the targets on the comparison's scenes, docs/study.md "friction-law methods"
 CAMPAIGN = "c"
-#: the cost kind of a method-c run that gave no point (failed or unsteady): :func:`marginal_cost`
-LOST = "lost"
+#: how a finished method-c run ended (lib.results.outcome, :func:`plan`): a steady flow, still
+#: flowing but not steady by its cap, or no point (failed, stopped; also the cost kind of
+#: the runs that gave no point, unsteady ones included: :func:`marginal_cost`)
+STEADY, UNSTEADY, LOST = "steady", "unsteady", "lost"
 #: one-standard-error targets of a mixture's law (issue 11)
 TARGET = {"phi_err": 0.005, "b_err": 0.08}
 
@@ -83,30 +90,43 @@ def ramp_name(source, rate, theta_end):
     return f"{stem}-ramp{rate:+g}-to{theta_end:g}.h5"
 
 
-def law_slopes(start, unsteady=lambda theta: False):
+def law_slopes(start, lost=lambda theta: False):
     """(method c's slopes above ``start``, the ramps' top slope or None) of one mixture (deg).
 
-    ``unsteady(theta) -> bool``: whether the mixture's method-c run from its ``start`` state
-    at slope ``theta`` has ended without a steady uniform flow (a kept failed or unsteady
-    result). The law spans the slopes
+    ``lost(theta) -> bool``: whether the mixture's method-c runs from its ``start`` state at
+    slope ``theta`` have ended without a steady uniform flow (a kept failed, stopped, or
+    unsteady result, the last only once continued: :func:`plan`). The law spans the slopes
     where the mixture flows steadily: SLOPES, up to the highest one it is steady at (the top,
     where the ramps go and b's down leg starts). Where a slope of SLOPES is lost, the midpoint
     between ``start`` and the highest steady slope (min(SLOPES) if none is) is added, so that
     the law keeps two slopes besides its start (Dr 8 Sr 3/4, session 7: 21 deg unsteady, 18 deg
     added). Unsteady slopes stay in the list: their kept results are the measurement.
     """
-    steady = [s for s in SLOPES if not unsteady(s)]
+    steady = [s for s in SLOPES if not lost(s)]
     slopes = list(SLOPES)
     if len(steady) < len(SLOPES):
         fill = 0.5 * (start + max(steady, default=min(SLOPES)))
         slopes.append(fill)
-        if not unsteady(fill):
+        if not lost(fill):
             steady.append(fill)
     top = max(steady, default=None)
     return sorted(slopes, reverse=True), top
 
 
-def plan(source, source_params, run_name, methods="abc", unsteady=lambda name: False):
+def continuation(run, folder, run_name):
+    """The job that continues the method-c chute job ``run`` (a :class:`Job` whose result, in
+    the results folder ``folder`` as the jobs name it, ended flowing but not steady) at its
+    slope from its final state, detecting over CONTINUE_SPAN times its window and averaging
+    at least one detection span (3 windows), to 3 % or the least cap that allows (lib.params:
+    tEnd >= 3 steadyWindow + tAvg). Named after the run with '-continued'."""
+    window = CONTINUE_SPAN * float(run.params.get("steadyWindow",
+                                                  params.defaults()["steadyWindow"]))
+    p = dict(run.params, init=os.path.join(folder, run.out), steadyWindow=window,
+             tAvg=3 * window, tEnd=6 * window, description=run.out[:-3] + "-continued")
+    return Job(run.method, "run", p, run_name(p), (run.out,))
+
+
+def plan(source, source_params, run_name, methods="abc", outcome=lambda name: None):
     """The jobs of ``methods`` for the mixture whose steady THETA0 result is ``source`` (or,
     for a mixture that stops at THETA0, its steady result at the lowest slope where it flows,
     below SLOPES: the ramps then start there).
@@ -114,11 +134,14 @@ def plan(source, source_params, run_name, methods="abc", unsteady=lambda name: F
     ``source`` is the result's path as the jobs will name it (``init=``/``source=``, relative
     to the repository); ``source_params`` its parameters (the grain-defining ones are what a
     run from it must repeat: Dr, Sr, H, L, poly, seed); ``run_name(params) -> file name`` the
-    campaign's naming rule (lib.params.default_out's basename); ``unsteady(file name) -> bool``
-    whether that method-c result has ended without a steady flow (:func:`law_slopes` then
-    narrows the range). Every method runs method c's slopes: the ramps go to the highest
-    steady one and need its run (b's down leg starts from it, and the ramps are judged against
-    the steady runs). Jobs come in priority order: method c, the top slope first, then b, a.
+    campaign's naming rule (lib.batch.result_name: a ``description`` names the result);
+    ``outcome(file name)`` how that method-c result ended (lib.results.outcome: None not yet,
+    'steady', 'unsteady', 'lost'). A run that ended unsteady is followed by its
+    :func:`continuation`, which gives the slope's point; a slope whose run is lost, or whose
+    continuation is not steady either, narrows the range (:func:`law_slopes`). Every method
+    runs method c's slopes: the ramps go to the highest steady one and need its run (b's down
+    leg starts from it, and the ramps are judged against the steady runs). Jobs come in
+    priority order: method c, the top slope first, then b, a.
     """
     unknown = set(methods) - set(METHODS)
     if unknown:
@@ -131,18 +154,29 @@ def plan(source, source_params, run_name, methods="abc", unsteady=lambda name: F
     grains = {k: source_params[k] for k in ("Dr", "Sr", "H", "L", "poly", "seed")
               if k in source_params}
     src_name = os.path.basename(source)
+    folder = os.path.dirname(source)
 
-    def c_run(theta):
+    def c_runs(theta):
+        """The jobs of one slope, the last one the slope's point (or its lost run)."""
         p = dict(grains, theta=theta, init=source, **STEADY_STOP)
-        return Job("c", "run", p, run_name(p), (src_name,))
+        run = Job("c", "run", p, run_name(p), (src_name,))
+        if outcome(run.out) != UNSTEADY:
+            return [run]
+        return [run, continuation(run, folder, run_name)]
 
-    slopes, top = law_slopes(start, lambda theta: unsteady(c_run(theta).out))
-    runs = {theta: c_run(theta) for theta in slopes}
-    jobs = list(runs.values())
+    def lost(theta):
+        """The slope's run is lost, or its continuation ended unsteady too."""
+        jobs = c_runs(theta)
+        ended = outcome(jobs[-1].out)
+        return ended == LOST or (len(jobs) > 1 and ended == UNSTEADY)
+
+    slopes, top = law_slopes(start, lost)
+    runs = {theta: c_runs(theta) for theta in slopes}
+    jobs = [j for theta in slopes for j in runs[theta]]
     if top is None or not set(methods) & {"a", "b"}:
         return jobs
-    top_run = runs[top].out
-    top_path = os.path.join(os.path.dirname(source), top_run)
+    top_run = runs[top][-1].out
+    top_path = os.path.join(folder, top_run)
     if "b" in methods:
         jobs.append(Job("b", "ramp", dict(source=source, rate=RATE_FAST, thetaEnd=top),
                         "ramps/" + ramp_name(source, RATE_FAST, top), (src_name, top_run)))
@@ -154,16 +188,15 @@ def plan(source, source_params, run_name, methods="abc", unsteady=lambda name: F
     return jobs
 
 
-def plan_folder(sources, directory, methods, run_name, unsteady):
+def plan_folder(sources, directory, methods, run_name, outcome):
     """Every job of ``methods`` for ``sources`` [(path, attributes)] of the results folder
-    ``directory``, each mixture's slopes narrowed where its finished method-c runs there are
-    not steady (:func:`plan`; ``unsteady(path) -> bool``, lib.results.ended_unsteady):
-    campaigns/friction re-plans with it after every job, campaigns/estimate counts what is
-    left with it."""
+    ``directory``, as their finished method-c runs there ended (:func:`plan`;
+    ``outcome(path)``, lib.results.outcome): campaigns/friction re-plans with it after every
+    job, campaigns/estimate counts what is left with it."""
     jobs = []
     for src, attrs in sources:
         jobs += plan(src, attrs, run_name, methods,
-                     unsteady=lambda name: unsteady(os.path.join(directory, name)))
+                     outcome=lambda name: outcome(os.path.join(directory, name)))
     return jobs
 
 

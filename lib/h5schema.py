@@ -147,6 +147,8 @@ DERIVED = {
     "nu_deposit": ("1", "solid fraction of the initial deposit"),
     "init_theta": ("deg", "slope of the init= result the run started from (absent without init): "
                    "the same slope marks a continuation (lib.aggregate.is_continuation)"),
+    "deposit_theta": ("deg", "slope of the run from a deposit that the chain of init= runs began "
+                      "with (absent without init; lib.aggregate.deposit_theta)"),
     "H_measured": ("d_s", "flow height from the averaged nu profile (lib.rheology.flow_height)"),
     "nu_bulk": ("1", "mean nu over the central half of the layer"),
     "overlap_max": ("d_s", "largest overlap seen at any sample"),

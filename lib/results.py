@@ -23,7 +23,7 @@ from . import h5schema, inputs, summary
 from .scene import Bed, Grains, Start
 
 __all__ = ["finished", "kind_of", "state", "run_status", "complete", "failed_before",
-           "ended_unsteady", "upgraded", "start_to_npz", "start_from_npz", "bring", "sizes"]
+           "outcome", "ran_to_end", "upgraded", "start_to_npz", "start_from_npz", "bring", "sizes"]
 
 
 def kind_of(path):
@@ -76,12 +76,25 @@ def failed_before(path):
     return (state(path)[1] or "").startswith("failed")
 
 
-def ended_unsteady(path):
-    """True if ``path`` holds a finished chute result that is no steady flow (failed, or
-    complete without a steady state): a friction law stops below that slope."""
+def outcome(path):
+    """How the chute run at ``path`` ended, as a friction law plans on it
+    (lib.frictionmethods.plan): None (no finished run there), 'steady' (a measured steady
+    flow), 'unsteady' (complete and still flowing, but no steady state by its cap: it drifts or
+    oscillates slower than the detector's span), or 'lost' (failed, stopped, no profiles)."""
     from .aggregate import why_unusable
+    from .frictionmethods import LOST, STEADY, UNSTEADY
     kind, status, attrs = state(path)
-    return kind == "run" and status is not None and bool(why_unusable(attrs))
+    if kind != "run" or status is None:
+        return None
+    if not why_unusable(attrs):
+        return STEADY
+    return UNSTEADY if status == "complete" and attrs.get("steady") == "not steady" else LOST
+
+
+def ran_to_end(path):
+    """True if ``path`` holds a result whose job ran to its end (status 'complete', a steady
+    flow or not): there is nothing to run again, what it means is the plan's to decide."""
+    return state(path)[1] == "complete"
 
 
 def finished(directory):

@@ -32,7 +32,7 @@ import zlib
 
 import numpy as np
 
-from . import batch, contact, h5schema, inputs, params, rheology, summary
+from . import aggregate, batch, contact, h5schema, inputs, params, rheology, summary
 from .profiles import ProfileAccumulator, widen_errors
 
 __all__ = ["checked_params", "check_out", "existing", "start_of_init", "InitStart",
@@ -110,12 +110,14 @@ def existing(out, p, ckpts):
 class InitStart(typing.NamedTuple):
     """Where a run with ``init=`` starts: ``kind`` 'arrays' (``value`` a lib.scene.Start, a
     schema-2 result) or 'scene' (``value`` the path of a schema-1 result's final YADE scene),
-    and ``theta`` the init result's slope (deg): the run records it as ``init_theta``, the
-    mark of a continuation (lib.aggregate.is_continuation)."""
+    ``theta`` the init result's slope and ``deposit_theta`` the slope its chain of init= runs
+    began at (deg, lib.aggregate.deposit_theta): the run records them as ``init_theta`` and
+    ``deposit_theta``, the marks of a continuation (lib.aggregate.is_continuation)."""
 
     kind: str
     value: object
     theta: float
+    deposit_theta: float
 
 
 def start_of_init(p):
@@ -126,14 +128,14 @@ def start_of_init(p):
         return None
     run = read_result(p["init"], "init")
     params.check_init(p, run.attrs)
-    theta = float(run.attrs["theta"])
+    theta, deposit = float(run.attrs["theta"]), aggregate.deposit_theta(run.attrs)
     if run.final is not None:
-        return InitStart("arrays", run.final, theta)
+        return InitStart("arrays", run.final, theta, deposit)
     scene = h5schema.final_scene(p["init"])
     if not os.path.exists(scene):
         raise params.ParamError(f"init={p['init']}: it holds no final configuration (schema 1) "
                                 f"and its final scene {scene} is missing")
-    return InitStart("scene", scene, theta)
+    return InitStart("scene", scene, theta, deposit)
 
 
 def read_result(path, what):
@@ -349,7 +351,7 @@ class Clock:
 def assemble(p, meta, cal, policy, series, acc, large, status, clock, final, versions):
     """The h5schema.Run of a finished run.
 
-    p : validated parameters; meta : dict (N_bed, nu_deposit; init_theta with init=) of the
+    p : validated parameters; meta : dict (N_bed, nu_deposit; init_theta, deposit_theta with init=) of the
     scene; cal : lib.contact.Calibration; policy : lib.runpolicy.RunPolicy; series :
     {TIMESERIES name: list}; acc : lib.profiles.ProfileAccumulator; large : (N,) bool;
     status : 'complete' or 'failed: ...'; clock : :class:`Clock`; final : lib.scene.Start or None; versions : dict

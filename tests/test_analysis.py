@@ -257,8 +257,13 @@ def test_a_continuation_at_its_slope_is_a_profile_run_and_wins_over_an_unsteady_
     assert not aggregate.is_continuation(dict(cont, init_theta=15.0))
     old = {k: v for k, v in cont.items() if k != "init_theta"}     # written before init_theta
     assert not aggregate.is_continuation(old) and aggregate.profile_rank(old, 17.0) is None
+    # a law run continued at its slope (lib.frictionmethods.continuation) is a law run
+    law_cont = dict(law, init_theta=19.0, deposit_theta=17.0)
+    assert aggregate.deposit_theta(law_cont) == 17.0 and not aggregate.is_continuation(law_cont)
+    assert aggregate.is_continuation(dict(cont, deposit_theta=17.0))
+    assert aggregate.deposit_theta(base) == 17.0 and aggregate.deposit_theta(cont) == 17.0
     rank = aggregate.profile_rank
-    assert rank(law, 17.0) is None
+    assert rank(law, 17.0) is None and rank(law_cont, 19.0) is None
     assert rank(cont, 17.0) < rank(base, 17.0)                  # usable before unusable
     steady = dict(base, steady="steady")
     assert rank(steady, 17.0) < rank(cont, 17.0)                # the run itself, if steady

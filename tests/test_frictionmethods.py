@@ -11,7 +11,13 @@ ATTRS = dict(Dr=4.0, Sr=0.75, H=30.0, L=50.0, poly=0.2, seed=1, theta=17.0, grad
 
 
 def name(p):
-    return f"run-theta{p['theta']:g}.h5"
+    """A naming rule like lib.batch.result_name's: the description if given."""
+    return p.get("description", f"run-theta{p['theta']:g}") + ".h5"
+
+
+def ended(**outcomes):
+    """outcome(file name) of lib.frictionmethods.plan from {stem: outcome}."""
+    return lambda n: outcomes.get(n[:-3].replace("run-theta", "t").replace("-continued", "c"))
 
 
 def test_plan_orders_jobs_by_what_they_start_from():
@@ -51,15 +57,54 @@ def test_law_slopes_stop_below_a_slope_without_steady_flow(start, unsteady, slop
     assert fm.law_slopes(start, lambda theta: theta in unsteady) == (slopes, top)
 
 
-def test_plan_narrows_the_range_where_a_run_ended_unsteady():
-    jobs = fm.plan(SRC, ATTRS, name, "abc", unsteady=lambda n: n == "run-theta21.h5")
+def test_plan_narrows_the_range_where_a_run_is_lost():
+    jobs = fm.plan(SRC, ATTRS, name, "abc", outcome=ended(t21=fm.LOST))
     assert [j.out for j in jobs if j.kind == "run"] == [
         "run-theta21.h5", "run-theta19.h5", "run-theta18.h5"]
     ramps = [j for j in jobs if j.kind == "ramp"]
     assert [j.params["thetaEnd"] for j in ramps] == [19.0, 17.0, 19.0]
     assert ramps[1].params["source"].endswith("run-theta19.h5")
-    none = fm.plan(SRC, ATTRS, name, "ab", unsteady=lambda n: True)
+    none = fm.plan(SRC, ATTRS, name, "ab", outcome=lambda n: fm.LOST)
     assert {j.kind for j in none} == {"run"}                # no steady top: no ramps
+
+
+def test_a_run_still_flowing_but_unsteady_is_continued_over_twice_the_span():
+    """Dr 2 Sr 1/4 at 19 deg (session 10): complete, oscillating, no steady state by 1500 t0."""
+    jobs = fm.plan(SRC, ATTRS, name, "abc", outcome=ended(t19=fm.UNSTEADY, t21=fm.STEADY))
+    runs = [j for j in jobs if j.kind == "run"]
+    assert [j.out for j in runs] == ["run-theta21.h5", "run-theta19.h5",
+                                     "run-theta19-continued.h5"]   # no slope added
+    cont = runs[2].params
+    assert cont["init"] == os.path.join(os.path.dirname(SRC), "run-theta19.h5")
+    assert runs[2].needs == ("run-theta19.h5",) and cont["theta"] == 19.0
+    assert (cont["steadyWindow"], cont["tAvg"], cont["tEnd"]) == (400.0, 1200.0, 2400.0)
+    assert cont["precision"] == fm.STEADY_STOP["precision"] and cont["Dr"] == 4.0
+    # the top slope's point is its continuation: the ramps start from and wait for it
+    top = fm.plan(SRC, ATTRS, name, "b", outcome=ended(t21=fm.UNSTEADY))
+    down = [j for j in top if j.kind == "ramp"][1]
+    assert down.needs == ("run-theta21-continued.h5",) and down.params["thetaEnd"] == 17.0
+
+
+@pytest.mark.parametrize("cont, slopes", [
+    (None, [21.0, 19.0]),                       # continuation still to run: the slope stays
+    (fm.STEADY, [21.0, 19.0]),
+    (fm.UNSTEADY, [21.0, 19.0, 18.0]),          # continued once only: then the slope is lost
+    (fm.LOST, [21.0, 19.0, 18.0]),
+])
+def test_a_continuation_decides_its_slope(cont, slopes):
+    jobs = fm.plan(SRC, ATTRS, name, "c", outcome=ended(t21=fm.UNSTEADY, t21c=cont))
+    assert sorted({j.params["theta"] for j in jobs}, reverse=True) == slopes
+    assert sum(j.out.endswith("-continued.h5") for j in jobs) == 1
+
+
+def test_a_continuation_is_a_valid_named_campaign_row():
+    from lib import batch
+    run = fm.plan(SRC, ATTRS, batch.result_name, "c")[1]
+    cont = fm.continuation(run, "campaigns/results/paper", batch.result_name)
+    assert cont.out == run.out[:-3] + "-continued.h5"
+    p = batch.job_params(batch.table_row(cont.params))   # every relation of lib.params holds
+    assert p["tEnd"] >= 3 * p["steadyWindow"] + p["tAvg"]
+    assert batch.table_row(cont.params)["description"] == cont.out[:-3]
 
 
 def test_plan_refuses_unknown_methods_and_a_source_above_the_slopes():
@@ -202,3 +247,24 @@ def test_campaigns_friction_plans_from_a_table_and_refuses_a_bad_source(tmp_path
     assert "job(s) left for the next sitting" in res.stdout
     res = friction(src, "--until", "7 pm")
     assert res.returncode == 2 and "--until='7 pm'" in res.stderr
+
+
+def test_campaigns_friction_continues_a_law_run_still_flowing_at_its_cap(tmp_path):
+    """Dr 2 Sr 1/4 at 19 deg: complete, not steady by 1500 t0 (an oscillation slower than the
+    detector's span). It ran to its end, so it is not run again; its continuation is planned
+    after it and no slope is added."""
+    import dataclasses
+    from lib import h5schema
+    from tests.test_analysis import bagnold_run
+    run, _ = bagnold_run(17.0, 0.25, 2.0)
+    src = tmp_path / "chute-Dr2-Sr0.25-theta17-H30-seed1-graded1.h5"
+    h5schema.write_run(src, dataclasses.replace(run, attrs=dict(run.attrs, graded=1)))
+    res = friction(src, "--dry-run")
+    name = next(ln.split()[2] for ln in res.stdout.splitlines() if "-theta19-" in ln)
+    h5schema.write_run(tmp_path / name, dataclasses.replace(
+        run, attrs=dict(run.attrs, theta=19.0, steady="not steady")))
+    res = friction(src, "--dry-run")
+    assert res.returncode == 0, res.stderr
+    assert "3 jobs: 1 complete, 2 to run" in res.stdout
+    assert f"{name[:-3]}-continued.h5 (after {name})" in res.stdout
+    assert "-theta18-" not in res.stdout

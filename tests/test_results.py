@@ -138,3 +138,22 @@ def test_a_result_carries_its_final_state_and_init_needs_no_scene_file(tmp_path)
     assert run.attrs["N_l"] == int(final.grains.large.sum())
     assert run.timeseries["h_flow"][0] == pytest.approx(before["h_flow"][-1], rel=0.01)
     assert run.timeseries["y_large"][0] == pytest.approx(before["y_large"][-1], rel=0.01)
+
+
+@pytest.mark.parametrize("status, steady, outcome, to_end", [
+    ("complete", "steady", "steady", True),
+    ("complete", "not steady", "unsteady", True),   # still flowing: a law continues it
+    ("complete", "stopped", "lost", True),
+    ("failed: overlap 0.0526 d_s > overlapMax=0.05 at t=1165", "not steady", "lost", False),
+])
+def test_how_a_run_ended_is_what_the_friction_plan_reads(tmp_path, status, steady, outcome,
+                                                          to_end):
+    from lib import frictionmethods, results
+    run, _ = bagnold_run(19)
+    run.attrs.update(status=status, steady=steady)
+    h5schema.write_run(tmp_path / "r.h5", run)
+    assert results.outcome(tmp_path / "r.h5") == outcome
+    assert outcome in (frictionmethods.STEADY, frictionmethods.UNSTEADY, frictionmethods.LOST)
+    assert results.ran_to_end(tmp_path / "r.h5") is to_end
+    assert results.outcome(tmp_path / "none.h5") is None
+    assert not results.ran_to_end(tmp_path / "none.h5")

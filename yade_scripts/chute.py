@@ -187,7 +187,7 @@ def main(argv):
             PyRunner(command="chute_run.tick()", virtPeriod=p["sampleEvery"], label="sampler")],
             start=start)
         if init is not None:
-            meta["init_theta"] = init.theta
+            meta["init_theta"], meta["deposit_theta"] = init.theta, init.deposit_theta
         chute = Chute(p, cal, cell, meta)
         print(f"chute: {int(np.sum(~chute.large))} small + {int(np.sum(chute.large))} large grains, "
               f"{meta['N_bed']} bed disks, deposit nu={meta['nu_deposit']:.3f}, cell "
