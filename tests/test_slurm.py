@@ -312,6 +312,35 @@ def test_estimate_counts_a_run_not_steady_as_done_and_plans_the_law_from_its_con
     assert "after line 3" in fresh.stdout and "after line 2" not in fresh.stdout
 
 
+def test_estimate_plans_the_continuation_of_a_law_run_still_flowing_at_its_cap(tmp_path):
+    """Dr 2 Sr 1/4: its 19 deg law run ended complete, not steady; what is left is its
+    continuation at 19 deg (lib.frictionmethods.continuation), not a slope below."""
+    import dataclasses
+    from lib import batch, frictionmethods, h5schema
+    from tests.test_analysis import bagnold_run
+    table = tmp_path / "t.table"
+    table.write_text("Dr Sr theta graded\n2 0.25 17 1\n")
+    (_, row), = batch.read_table(table)
+    p = batch.job_params(row)
+    run, _ = bagnold_run(p["theta"], p["Sr"], p["Dr"])
+    src = tmp_path / (batch.job_name(row, p) + ".h5")
+    h5schema.write_run(src, dataclasses.replace(run, attrs=dict(run.attrs, **p)))
+    rel = os.path.join(os.path.relpath(tmp_path, ROOT), src.name)
+    law = {j.params["theta"]: j for j in frictionmethods.plan(rel, p, batch.result_name, "c")}
+    for theta, steady in ((21.0, "steady"), (19.0, "not steady")):
+        h5schema.write_run(tmp_path / law[theta].out, dataclasses.replace(
+            run, attrs=dict(run.attrs, **dict(p, theta=theta), steady=steady)))
+    res = subprocess.run(["/usr/bin/python3", os.path.join(ROOT, "campaigns", "estimate"),
+                          str(table), "--laws", "--cores", "1", "--left", str(tmp_path)],
+                         capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert res.returncode == 0, res.stderr
+    lines = [ln.strip() for ln in res.stdout.splitlines()[1:4]]
+    assert sorted(lines[:2]) == ["law run at 19 deg: 0.00 core-h (done)",
+                                 "law run at 21 deg: 0.00 core-h (done)"]
+    assert lines[2].startswith("continued at 19 deg:") and not lines[2].endswith("(done)")
+    assert "18 deg" not in res.stdout
+
+
 # --- on a real one-node SLURM -------------------------------------------------------------
 
 @pytest.fixture(scope="session")
