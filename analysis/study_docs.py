@@ -45,6 +45,10 @@ CELL_RESULTS = os.path.join(ROOT, "campaigns", "results", "cell")
 #: the paper's mixtures (section 2): D_r x S_r
 PAPER_DR, PAPER_SR = (2, 3, 4, 6, 8), (0.25, 0.5, 0.75)
 THETA = 17.0
+#: issue 11's target for the whole paper (the mixtures' profiles and every law), core-hours
+PAPER_TARGET_CORE_HOURS = 6.0
+#: the cost table's parts that are the paper itself (not comparisons, replicas, other starts)
+PAPER_PARTS = ("profiles", "friction laws")
 
 
 def load(dirs):
@@ -370,7 +374,7 @@ def cost_table(runs, ramps):
     """Markdown: the measured cost of the committed results, by what they are for: the wall
     time (``wall_time``, s) of each single-threaded job, summed in core-hours. ``runs``:
     [(path, Run)], ``ramps``: [(path, ramp attributes)]."""
-    parts = {}
+    parts, work = {}, {}
     for _, attrs in ramps:
         part = f"friction-law comparison: method {frictionmethods.method_of('ramp', attrs) or '?'} ramps"
         parts.setdefault(part, []).append(float(attrs.get("wall_time", math.nan)))
@@ -392,6 +396,9 @@ def cost_table(runs, ramps):
         else:
             part = "replicas: further seeds of a scene (docs/benchmark.md)"
         parts.setdefault(part, []).append(float(a.get("wall_time", math.nan)))
+        if np.isfinite(float(a.get("t_reached", math.nan))):   # machine-independent work
+            work.setdefault(part, []).append(
+                batch.job_cost(params.defaults(dict(a, tEnd=a["t_reached"])))[2])
     if not parts:
         return "No results yet."
     lines = ["| part | results | core-hours |", "|---|---|---|"]
@@ -399,6 +406,17 @@ def cost_table(runs, ramps):
         lines.append(f"| {part} | {len(parts[part])} | {np.nansum(parts[part]) / 3600:.2f} |")
     total = sum(np.nansum(v) for v in parts.values()) / 3600
     lines.append(f"| **all** | {sum(len(v) for v in parts.values())} | **{total:.2f}** |")
+    paper = [p for p in parts if p.startswith(PAPER_PARTS)]
+    if paper:
+        wall = sum(np.nansum(parts[p]) for p in paper) / 3600
+        done = sum(np.sum(work.get(p, [])) for p in paper) / 3600
+        names = " and ".join(f"*{p}*" for p in PAPER_PARTS)
+        lines += ["", f"The paper itself (the parts {names}: "
+                      f"{sum(len(parts[p]) for p in paper)} results) cost {wall:.2f} core-hours of "
+                      f"wall time, {done:.2f} core-hours of work (each run's particle-steps at the "
+                      f"unloaded rate, as `lib.batch.job_cost` counts them to the time it reached): "
+                      f"{done / PAPER_TARGET_CORE_HOURS:.1f} times the issue's target of "
+                      f"{PAPER_TARGET_CORE_HOURS:g} core-hours."]
     # how far the cost model of --until and campaigns/estimate is from these jobs' wall time
     ratio = [float(run.attrs["wall_time"]) / batch.job_cost(params.defaults(run.attrs))[2]
              for _, run in runs if np.isfinite(float(run.attrs.get("wall_time", math.nan)))]

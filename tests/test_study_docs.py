@@ -107,6 +107,22 @@ def test_a_continuation_takes_the_row_of_a_run_not_steady_and_a_longer_cell_is_c
         "| +0.0σ, +0.0σ, +0.0σ |")
     data = gen[(study_docs.STUDY, "data")]
     assert "p`: 2 result files" in data and "c`: 1 result files" in data
+    # a law run at 19 deg and its continuation there (lib.frictionmethods.continuation): both
+    # law runs, not profiles; the paper's parts against the target, in work
+    write(tmp_path / "p" / "law.h5", theta=19.0, init="cont.h5", init_theta=17.0,
+          t_reached=1500.0, steady="not steady")
+    write(tmp_path / "p" / "law-continued.h5", theta=19.0, init="law.h5", init_theta=19.0,
+          deposit_theta=17.0, t_reached=1300.0)
+    gen = study_docs.blocks([str(tmp_path / "p")], cell=str(tmp_path / "none"))
+    cost = gen[(study_docs.STUDY, "cost")]
+    assert "| friction laws: method c steady runs from a 17° state | 2 | 0.33 |" in cost
+    assert "| profiles: each scene's campaign run | 2 | 0.25 |" in cost
+    from lib import batch, params
+    one = batch.job_cost(params.defaults(dict(Dr=3.0, Sr=0.25, tEnd=1.0)))[2]
+    work = one * (2000 + 700 + 1500 + 1300) / 3600
+    assert (f"(the parts *profiles* and *friction laws*: 4 results) cost 0.58 core-hours of "
+            f"wall time, {work:.2f} core-hours of work") in cost
+    assert f"{work / study_docs.PAPER_TARGET_CORE_HOURS:.1f} times the issue's target" in cost
 
 
 def test_the_error_model_in_force_is_the_one_the_committed_replicas_give():
