@@ -12,7 +12,8 @@ where it does (:func:`law_slopes`):
   slope, the down leg from the steady THETA_TOP state of method ``c`` leads it; fitted
   together, the lag cancels to first order;
 - ``c`` steady runs at ``SLOPES`` from the THETA0 state (the detector waits for the relaxation
-  to the new slope, then averages to its precision), plus the THETA0 run itself.
+  to the new slope, then averages to its precision), plus the THETA0 run itself; a run still
+  flowing but not steady by its cap is continued once over a longer span (:func:`continuation`).
 
 Pure functions: :func:`law_slopes` and :func:`plan` list the jobs (what
 ``campaigns/friction`` runs), :func:`method_of` sorts a result into its method (analysis/friction_law.py fits each method's
