@@ -310,7 +310,13 @@ def unsteady_table(runs):
     """Markdown: each complete run that is not steady by its cap (a profile run, its
     continuation or a friction-law run), with the mean velocity and the large grains' height
     (lib.h5schema.TIMESERIES vx_mean, y_large) over successive windows of UNSTEADY_WINDOW t0:
-    what the detector saw."""
+    what the detector saw; and what its continuation at its slope (``init=`` it) found: its
+    state, steady from / end (t0) and ⟨I_𝒟⟩, or '–' if it has none."""
+    continued = {}
+    for _, run in runs:
+        a = run.attrs
+        if a.get("init") and abs(float(a.get("init_theta", math.nan)) - a["theta"]) < 1e-6:
+            continued[os.path.basename(str(a["init"]))] = run
     lines = []
     for path, run in runs:
         a, ts = run.attrs, run.timeseries
@@ -323,12 +329,20 @@ def unsteady_table(runs):
             sel = (t >= t0) & (t < t1)
             for name, q, fmt in (("v_x", "vx_mean", ".2f"), ("y_large", "y_large", ".1f")):
                 cells[name].append(f"{np.mean(ts[q][sel]):{fmt}}" if sel.any() else "–")
+        cont = continued.get(os.path.basename(path))
+        then = "–"
+        if cont is not None:
+            c = cont.attrs
+            then = (f"{c['steady']}, {c.get('t_steady', math.nan):.0f} / {c['t_reached']:.0f}, "
+                    f"{pm(summary.of(cont)['I_D'], summary.of(cont)['I_D_err'])}"
+                    if c["status"] == "complete" else c["status"])
         if not lines:
             lines = [f"| run | windows of {UNSTEADY_WINDOW:g} t0 from t = 0 | mean v_x (√(g d_s)) "
-                     f"| large grains' y (d_s) |", "|---|---|---|---|"]
+                     f"| large grains' y (d_s) | continued at its slope: state, steady from / "
+                     f"end (t0), ⟨I_𝒟⟩ |", "|---|---|---|---|---|"]
         lines.append(f"| {params.mixture_name(a['Dr'], a['Sr'])} seed {a['seed']} at "
                      f"{a['theta']:g}° ({_start(a)}, {a['t_reached']:.0f} t0) | {len(edges) - 1} | "
-                     f"{', '.join(cells['v_x'])} | {', '.join(cells['y_large'])} |")
+                     f"{', '.join(cells['v_x'])} | {', '.join(cells['y_large'])} | {then} |")
     return "\n".join(lines) if lines else "Every complete run is steady."
 
 
