@@ -30,8 +30,8 @@ from lib import params
 
 __all__ = ["THETA0", "THETA_TOP", "SLOPES", "RATE_SLOW", "RATE_FAST", "STEADY_STOP",
            "CONTINUE_SPAN", "CAMPAIGN", "TARGET", "STEADY", "UNSTEADY", "LOST", "METHODS", "Job",
-           "law_slopes", "continuation", "plan", "plan_folder", "is_start_slope", "ramp_name", "method_of", "marginal_cost",
-           "meets", "choose"]
+           "law_slopes", "continuation", "plan", "plan_folder", "is_start_slope", "ramp_name",
+           "method_of", "marginal_cost", "meets", "choose"]
 
 THETA0 = 17.0               #: deg, the campaign's slope: every method starts from its steady state
 THETA_TOP = 21.0            #: deg, the top of the measured range (I_D from ~0.04 to ~0.15)

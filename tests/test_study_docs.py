@@ -99,10 +99,8 @@ def test_a_continuation_takes_the_row_of_a_run_not_steady_and_a_longer_cell_is_c
     gen = study_docs.blocks([str(tmp_path / "p")], cell=str(tmp_path / "c"))
     assert "| 3 | 0.25 | continued | steady | 300 / 700 |" in gen[(study_docs.STUDY, "mixtures")]
     first, = [ln for ln in gen[(study_docs.STUDY, "unsteady")].splitlines() if "Dr 3" in ln]
-    assert first.endswith("| steady, 300 / 700, "
-                          + study_docs.pm(summary.of(h5schema.read_run(tmp_path / "p" / "cont.h5"))["I_D"],
-                                          summary.of(h5schema.read_run(tmp_path / "p" / "cont.h5"))["I_D_err"])
-                          + " |")
+    then = summary.of(h5schema.read_run(tmp_path / "p" / "cont.h5"))   # what the row reports
+    assert first.endswith(f"| steady, 300 / 700, {study_docs.pm(then['I_D'], then['I_D_err'])} |")
     cost = gen[(study_docs.STUDY, "cost")]
     assert "| profiles: each scene's campaign run | 2 | 0.25 |" in cost
     assert "| cell length: the mixtures with fewest large grains in L = 100 | 1 | 0.33 |" in cost
