@@ -276,20 +276,26 @@ def test_estimate_adds_each_mixture_law_after_its_run(tmp_path):
 
 
 
-def test_estimate_counts_a_run_not_steady_as_done_and_plans_the_law_from_its_continuation(
-        tmp_path):
-    """Dr 3 Sr 1/4: its 17 deg run is complete, not steady; a later row continues it there."""
+def _row_result(table, row_text, **attrs):
+    """A one-row table 'Dr Sr theta graded' at ``table`` and a synthetic complete result of
+    its row, named as campaigns/run names it, beside it: (path, parameters, the Run)."""
     import dataclasses
     from lib import batch, h5schema
     from tests.test_analysis import bagnold_run
-    first = tmp_path / "first.table"
-    first.write_text("Dr Sr theta graded\n3 0.25 17 1\n")
-    (_, row), = batch.read_table(first)
+    table.write_text(f"Dr Sr theta graded\n{row_text}\n")
+    (_, row), = batch.read_table(table)
     p = batch.job_params(row)
     run, _ = bagnold_run(p["theta"], p["Sr"], p["Dr"])
-    src = tmp_path / (batch.job_name(row, p) + ".h5")
-    h5schema.write_run(src, dataclasses.replace(run, attrs=dict(run.attrs, **p,
-                                                                steady="not steady")))
+    run = dataclasses.replace(run, attrs=dict(run.attrs, **p, **attrs))
+    path = table.parent / (batch.job_name(row, p) + ".h5")
+    h5schema.write_run(path, run)
+    return path, p, run
+
+
+def test_estimate_counts_a_run_not_steady_as_done_and_plans_the_law_from_its_continuation(
+        tmp_path):
+    """Dr 3 Sr 1/4: its 17 deg run is complete, not steady; a later row continues it there."""
+    src, _, _ = _row_result(tmp_path / "first.table", "3 0.25 17 1", steady="not steady")
     table = tmp_path / "t.table"
     table.write_text(f"Dr Sr theta graded init description\n3 0.25 17 1 * *\n"
                      f"3 0.25 17 0 {str(src)!r} cont\n3 0.25 19 0 {str(src)!r} *\n")
@@ -317,14 +323,8 @@ def test_estimate_plans_the_continuation_of_a_law_run_still_flowing_at_its_cap(t
     continuation at 19 deg (lib.frictionmethods.continuation), not a slope below."""
     import dataclasses
     from lib import batch, frictionmethods, h5schema
-    from tests.test_analysis import bagnold_run
     table = tmp_path / "t.table"
-    table.write_text("Dr Sr theta graded\n2 0.25 17 1\n")
-    (_, row), = batch.read_table(table)
-    p = batch.job_params(row)
-    run, _ = bagnold_run(p["theta"], p["Sr"], p["Dr"])
-    src = tmp_path / (batch.job_name(row, p) + ".h5")
-    h5schema.write_run(src, dataclasses.replace(run, attrs=dict(run.attrs, **p)))
+    src, p, run = _row_result(table, "2 0.25 17 1")
     rel = os.path.join(os.path.relpath(tmp_path, ROOT), src.name)
     law = {j.params["theta"]: j for j in frictionmethods.plan(rel, p, batch.result_name, "c")}
     for theta, steady in ((21.0, "steady"), (19.0, "not steady")):
