@@ -10,7 +10,8 @@ DIRs hold chute results and theta-ramp results (.h5). Writes to FIGDIR:
 - fig3a.png: I_D(y) of each mixture against the quasi-monodisperse I(y) (Fig. 3a), with the
   central part (lib.rheology.central_part) shaded;
 - fig3b.png, friction_law.csv: mu*(I_D) and the fits of eq. (7), one law per mixture by the
-  campaign's method (lib.frictionmethods.CAMPAIGN; analysis/friction_law.py);
+  campaign's method (lib.frictionmethods.CAMPAIGN; analysis/friction_law.py), one panel per
+  S_r against the quasi-monodisperse law;
 - methods.png, friction_methods.csv: every method's points and fit, one panel per mixture
   measured by ramps as well (docs/study.md, section 2);
 - collapse.png: I_D(y) / I_mono and I(y) / I_mono against D(y) over the central part of
@@ -166,6 +167,47 @@ def fig2a(runs, path, theta, max_panels=6):
         ax.set_title(f"{label} (t = {run.attrs['t_reached']:.0f} t0)", fontsize=8)
     axes[-1, 0].set_xlabel(r"$x/d_s$ (flow to the right)")
     fig.suptitle(f"Fig. 2a: final configurations at theta={theta:g} deg", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def fig3b(pts, rows, path):
+    """Fig. 3b: mu*(I_D) of every mixture with its fit of eq. (7), one panel per S_r (the
+    mixtures coloured by D_r), each beside the quasi-monodisperse points and law (black).
+
+    ``pts``: friction_law.load_points' steady points [(key, kind, theta, I_D, I_D_err, mu,
+    mu_err)]; ``rows``: their fits (friction_law.fit_groups, the campaign's method)."""
+    fits = {(r["Dr"], r["Sr"]): r for r in rows}
+    mono = (1.0, 0.0)
+    srs = sorted({p[0][1] for p in pts if p[0] != mono}) or [None]
+    drs = sorted({p[0][0] for p in pts if p[0] != mono})
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    fig, axes = plt.subplots(1, len(srs), figsize=(3.6 * len(srs), 3.8), sharey=True,
+                             squeeze=False)
+    x_top = 1.1 * max(p[3] for p in pts)
+    xs = np.linspace(0, x_top, 10)
+    for ax, sr in zip(axes[0], srs):
+        keys = [mono] + [(dr, sr) for dr in drs if sr is not None]
+        for key in keys:
+            sel = [p for p in pts if p[0] == key]
+            if not sel:
+                continue
+            c = "k" if key == mono else colors[drs.index(key[0]) % len(colors)]
+            x, xe, y, ye = (np.array([p[i] for p in sel], float) for i in (3, 4, 5, 6))
+            name = "mono" if key == mono else f"Dr {key[0]:g}"
+            fit = fits.get(key)
+            label = name + (f": φ={fit['phi']:.3f}, b={fit['b']:.2f}" if fit else "")
+            ax.errorbar(x, y, xerr=xe, yerr=ye, fmt="o" if key == mono else "s", ms=4,
+                        color=c, mfc="none" if key == mono else c, label=label)
+            if fit:
+                ax.plot(xs, fit["phi"] + fit["b"] * xs, "-", color=c, lw=0.8)
+        ax.set_xlim(0, x_top)
+        ax.set_xlabel(r"$\langle I_\mathcal{D}\rangle$ (eq. 6)")
+        ax.set_title(f"Sr = {sr:g}" if sr is not None else "quasi-monodisperse", fontsize=9)
+        ax.legend(fontsize=6.5, loc="lower right")
+    axes[0][0].set_ylabel(r"$\langle\mu^*\rangle=\langle\tau/P\rangle$")
+    fig.suptitle(r"friction law $\mu^*=\phi+b\,I_\mathcal{D}$ (eq. 7), steady runs", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -397,7 +439,7 @@ def main(argv=None):
             w.writerows(rows)
     law_pts = [p for p in pts if p[1] == frictionmethods.CAMPAIGN]
     if law_pts:                         # Fig. 3b: every mixture's law by the campaign's method
-        friction_law.plot(law_pts, campaign, os.path.join(a.out, "fig3b.png"))
+        fig3b(law_pts, campaign, os.path.join(a.out, "fig3b.png"))
     friction_law.plot_methods(pts, fits, os.path.join(a.out, "methods.png"))
     fig_phi_b(fits, os.path.join(a.out, "phi_b.png"))
     table(runs, fits, os.path.join(a.out, "paper_table.md"), a.theta, skipped)
