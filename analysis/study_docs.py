@@ -308,7 +308,7 @@ UNSTEADY_WINDOW = 200.0     #: t0, the windows of unsteady_table (the detector's
 
 def unsteady_table(runs):
     """Markdown: each complete run that is not steady by its cap (a profile run, its
-    continuation or a friction-law run), with the mean velocity and the large grains' height
+    continuation, a friction-law run, a run in a longer cell), with the mean velocity and the large grains' height
     (lib.h5schema.TIMESERIES vx_mean, y_large) over successive windows of UNSTEADY_WINDOW t0:
     what the detector saw; and what its continuation at its slope (``init=`` it) found: its
     state, steady from / end (t0) and ⟨I_𝒟⟩, or '–' if it has none."""
@@ -340,8 +340,9 @@ def unsteady_table(runs):
             lines = [f"| run | windows of {UNSTEADY_WINDOW:g} t0 from t = 0 | mean v_x (√(g d_s)) "
                      f"| large grains' y (d_s) | continued at its slope: state, steady from / "
                      f"end (t0), ⟨I_𝒟⟩ |", "|---|---|---|---|---|"]
+        cell = f", L = {a['L']:g}" if a["L"] != PAPER_L else ""
         lines.append(f"| {params.mixture_name(a['Dr'], a['Sr'])} seed {a['seed']} at "
-                     f"{a['theta']:g}° ({_start(a)}, {a['t_reached']:.0f} t0) | {len(edges) - 1} | "
+                     f"{a['theta']:g}° ({_start(a)}{cell}, {a['t_reached']:.0f} t0) | {len(edges) - 1} | "
                      f"{', '.join(cells['v_x'])} | {', '.join(cells['y_large'])} | {then} |")
     return "\n".join(lines) if lines else "Every complete run is steady."
 
@@ -495,7 +496,7 @@ def blocks(dirs, cell=CELL_RESULTS):
         (STUDY, "cost"): cost_table(runs + cell_runs, ramps),
         (STUDY, "few-large"): halves_table(runs),
         (STUDY, "cell"): cell_table(cell_runs, steady),
-        (STUDY, "unsteady"): unsteady_table(runs),
+        (STUDY, "unsteady"): unsteady_table(runs + cell_runs),
         (STUDY, "data"): "; ".join(size_text) + ".",
         (CLUSTER, "paper-estimate"): estimate_block(),
         (BENCHMARK, "replicas"): replica_tables.replica_table(runs),

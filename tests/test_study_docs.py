@@ -126,6 +126,11 @@ def test_a_continuation_takes_the_row_of_a_run_not_steady_and_a_longer_cell_is_c
     assert (f"(the parts *profiles* and *friction laws*: 4 results) cost 0.58 core-hours of "
             f"wall time, {work:.2f} core-hours of work") in cost
     assert f"{work / study_docs.PAPER_TARGET_CORE_HOURS:.1f} times the issue's target" in cost
+    # a run in the longer cell not steady by its cap is listed with the others, its L said
+    write(tmp_path / "c2" / "slow.h5", L=100.0, steady="not steady", t_steady=float("nan"))
+    gen = study_docs.blocks([str(tmp_path / "p")], cell=str(tmp_path / "c2"))
+    assert "Dr 3 Sr 0.25 seed 1 at 17° (graded, L = 100, 2000 t0) | 10 |" in gen[
+        (study_docs.STUDY, "unsteady")]
 
 
 def test_the_error_model_in_force_is_the_one_the_committed_replicas_give():
