@@ -68,9 +68,9 @@ def _start(a):
     if a.get("init"):
         if aggregate.is_continuation(a):
             return "continued"
-        th = float(a.get("init_theta", math.nan))
-        if abs(th - float(a["theta"])) < 1e-6:      # a law run continued (frictionmethods)
+        if aggregate.continues_at_its_slope(a):      # a law run continued (frictionmethods)
             return f"continued, from {aggregate.deposit_theta(a):g}°"
+        th = float(a.get("init_theta", math.nan))
         return f"from {th:g}°" if math.isfinite(th) else "from a steady state"
     return "graded" if a.get("graded") else ("layered" if a.get("layered") else "random")
 
@@ -308,15 +308,13 @@ UNSTEADY_WINDOW = 200.0     #: t0, the windows of unsteady_table (the detector's
 
 def unsteady_table(runs):
     """Markdown: each complete run that is not steady by its cap (a profile run, its
-    continuation, a friction-law run, a run in a longer cell), with the mean velocity and the large grains' height
-    (lib.h5schema.TIMESERIES vx_mean, y_large) over successive windows of UNSTEADY_WINDOW t0:
-    what the detector saw; and what its continuation at its slope (``init=`` it) found: its
-    state, steady from / end (t0) and ⟨I_𝒟⟩, or '–' if it has none."""
-    continued = {}
-    for _, run in runs:
-        a = run.attrs
-        if a.get("init") and abs(float(a.get("init_theta", math.nan)) - a["theta"]) < 1e-6:
-            continued[os.path.basename(str(a["init"]))] = run
+    continuation, a friction-law run, a run in a longer cell), with the mean velocity and the
+    large grains' height (lib.h5schema.TIMESERIES vx_mean, y_large) over successive windows
+    of UNSTEADY_WINDOW t0: what the detector saw; and what its continuation at its slope
+    (``init=`` it, lib.aggregate.continues_at_its_slope) found: its state, steady from / end
+    (t0) and ⟨I_𝒟⟩, or '–' if it has none."""
+    continued = {os.path.basename(str(run.attrs["init"])): run for _, run in runs
+                 if aggregate.continues_at_its_slope(run.attrs)}
     lines = []
     for path, run in runs:
         a, ts = run.attrs, run.timeseries
@@ -332,18 +330,18 @@ def unsteady_table(runs):
         cont = continued.get(os.path.basename(path))
         then = "–"
         if cont is not None:
-            c = cont.attrs
+            c, fs = cont.attrs, summary.of(cont)
             then = (f"{c['steady']}, {c.get('t_steady', math.nan):.0f} / {c['t_reached']:.0f}, "
-                    f"{pm(summary.of(cont)['I_D'], summary.of(cont)['I_D_err'])}"
-                    if c["status"] == "complete" else c["status"])
+                    f"{pm(fs['I_D'], fs['I_D_err'])}" if c["status"] == "complete" else c["status"])
         if not lines:
             lines = [f"| run | windows of {UNSTEADY_WINDOW:g} t0 from t = 0 | mean v_x (√(g d_s)) "
                      f"| large grains' y (d_s) | continued at its slope: state, steady from / "
                      f"end (t0), ⟨I_𝒟⟩ |", "|---|---|---|---|---|"]
         cell = f", L = {a['L']:g}" if a["L"] != PAPER_L else ""
         lines.append(f"| {params.mixture_name(a['Dr'], a['Sr'])} seed {a['seed']} at "
-                     f"{a['theta']:g}° ({_start(a)}{cell}, {a['t_reached']:.0f} t0) | {len(edges) - 1} | "
-                     f"{', '.join(cells['v_x'])} | {', '.join(cells['y_large'])} | {then} |")
+                     f"{a['theta']:g}° ({_start(a)}{cell}, {a['t_reached']:.0f} t0) | "
+                     f"{len(edges) - 1} | {', '.join(cells['v_x'])} | "
+                     f"{', '.join(cells['y_large'])} | {then} |")
     return "\n".join(lines) if lines else "Every complete run is steady."
 
 

@@ -13,7 +13,7 @@ import numpy as np
 from . import frictionmethods, summary
 
 __all__ = ["COLUMNS", "summarise", "write_csv", "read_csv", "why_unusable", "deposit_theta",
-           "is_continuation", "is_own_start", "profile_rank"]
+           "continues_at_its_slope", "is_continuation", "is_own_start", "profile_rank"]
 
 PARAM_COLUMNS = ("Dr", "Sr", "theta", "H", "L", "kn", "dtFrac", "e", "mu", "seed", "detectSteady")
 
@@ -58,17 +58,24 @@ def deposit_theta(attrs):
     return float(attrs.get("deposit_theta", attrs.get("init_theta", math.nan)))
 
 
+def continues_at_its_slope(attrs):
+    """True for a run started (``init=``) from a result at its own ``theta`` (recorded as
+    ``init_theta``): more of the same flow, whether a profile run's (:func:`is_continuation`)
+    or a friction-law run's (lib.frictionmethods.continuation). False for runs written before
+    ``init_theta`` was recorded."""
+    return bool(attrs.get("init")) and abs(float(attrs.get("init_theta", math.nan))
+                                            - float(attrs["theta"])) < 1e-6
+
+
 def is_continuation(attrs):
-    """True for a run that continues a profile run at its own slope: ``init=`` a result at the
-    same ``theta`` (``init_theta``), in a chain that began from a deposit at that slope
-    (:func:`deposit_theta`): more of the same flow, a profile run like its init (Dr 3 Sr 1/4,
-    not steady by its 2000 t0 cap). Not one: runs with ``init=`` at another slope (friction-law
-    runs), the continuation of such a run (lib.frictionmethods.plan: a law run not steady by
-    its cap), and those written before ``init_theta`` was recorded."""
-    theta = float(attrs["theta"])
-    return bool(attrs.get("init")) and all(
-        abs(float(x) - theta) < 1e-6 for x in (attrs.get("init_theta", math.nan),
-                                               deposit_theta(attrs)))
+    """True for a run that continues a profile run at its own slope
+    (:func:`continues_at_its_slope`) in a chain that began from a deposit at that slope
+    (:func:`deposit_theta`): a profile run like its init (Dr 3 Sr 1/4, not steady by its
+    2000 t0 cap). Not one: runs with ``init=`` at another slope (friction-law runs), the
+    continuation of such a run (lib.frictionmethods.plan: a law run not steady by its cap),
+    and those written before ``init_theta`` was recorded."""
+    return (continues_at_its_slope(attrs)
+            and abs(deposit_theta(attrs) - float(attrs["theta"])) < 1e-6)
 
 
 def is_own_start(attrs):

@@ -157,26 +157,27 @@ def plan(source, source_params, run_name, methods="abc", outcome=lambda name: No
     src_name = os.path.basename(source)
     folder = os.path.dirname(source)
 
-    def c_runs(theta):
-        """The jobs of one slope, the last one the slope's point (or its lost run)."""
-        p = dict(grains, theta=theta, init=source, **STEADY_STOP)
-        run = Job("c", "run", p, run_name(p), (src_name,))
-        if outcome(run.out) != UNSTEADY:
-            return [run]
-        return [run, continuation(run, folder, run_name)]
+    slope = {}                      # theta -> (its jobs, whether it gave no point)
 
-    def lost(theta):
-        """The slope's run is lost, or its continuation ended unsteady too."""
-        jobs = c_runs(theta)
-        ended = outcome(jobs[-1].out)
-        return ended == LOST or (len(jobs) > 1 and ended == UNSTEADY)
+    def of_slope(theta):
+        """(the jobs of one slope: its run, then the continuation of a run that ended
+        unsteady; True if the slope is lost: its run is, or its continuation ended unsteady
+        too), each outcome read once."""
+        if theta not in slope:
+            p = dict(grains, theta=theta, init=source, **STEADY_STOP)
+            jobs = [Job("c", "run", p, run_name(p), (src_name,))]
+            ended = outcome(jobs[0].out)
+            if ended == UNSTEADY:
+                jobs.append(continuation(jobs[0], folder, run_name))
+                ended = outcome(jobs[1].out)
+            slope[theta] = (jobs, ended == LOST or (len(jobs) > 1 and ended == UNSTEADY))
+        return slope[theta]
 
-    slopes, top = law_slopes(start, lost)
-    runs = {theta: c_runs(theta) for theta in slopes}
-    jobs = [j for theta in slopes for j in runs[theta]]
+    slopes, top = law_slopes(start, lambda theta: of_slope(theta)[1])
+    jobs = [j for theta in slopes for j in of_slope(theta)[0]]
     if top is None or not set(methods) & {"a", "b"}:
         return jobs
-    top_run = runs[top][-1].out
+    top_run = of_slope(top)[0][-1].out
     top_path = os.path.join(folder, top_run)
     if "b" in methods:
         jobs.append(Job("b", "ramp", dict(source=source, rate=RATE_FAST, thetaEnd=top),

@@ -351,11 +351,11 @@ class Clock:
 def assemble(p, meta, cal, policy, series, acc, large, status, clock, final, versions):
     """The h5schema.Run of a finished run.
 
-    p : validated parameters; meta : dict (N_bed, nu_deposit; init_theta, deposit_theta with init=) of the
-    scene; cal : lib.contact.Calibration; policy : lib.runpolicy.RunPolicy; series :
-    {TIMESERIES name: list}; acc : lib.profiles.ProfileAccumulator; large : (N,) bool;
-    status : 'complete' or 'failed: ...'; clock : :class:`Clock`; final : lib.scene.Start or None; versions : dict
-    (yade_version, git_commit).
+    p : validated parameters; meta : dict (N_bed, nu_deposit; init_theta, deposit_theta with
+    init=) of the scene; cal : lib.contact.Calibration; policy : lib.runpolicy.RunPolicy;
+    series : {TIMESERIES name: list}; acc : lib.profiles.ProfileAccumulator; large : (N,)
+    bool; status : 'complete' or 'failed: ...'; clock : :class:`Clock`; final :
+    lib.scene.Start or None; versions : dict (yade_version, git_commit).
     """
     ts = {k: np.asarray(v, float) for k, v in series.items()}
     t_from = policy.t_avg_from(clock.t)

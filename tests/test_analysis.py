@@ -260,6 +260,8 @@ def test_a_continuation_at_its_slope_is_a_profile_run_and_wins_over_an_unsteady_
     # a law run continued at its slope (lib.frictionmethods.continuation) is a law run
     law_cont = dict(law, init_theta=19.0, deposit_theta=17.0)
     assert aggregate.deposit_theta(law_cont) == 17.0 and not aggregate.is_continuation(law_cont)
+    assert aggregate.continues_at_its_slope(law_cont) and aggregate.continues_at_its_slope(cont)
+    assert not aggregate.continues_at_its_slope(law) and not aggregate.continues_at_its_slope(base)
     assert aggregate.is_continuation(dict(cont, deposit_theta=17.0))
     assert aggregate.deposit_theta(base) == 17.0 and aggregate.deposit_theta(cont) == 17.0
     rank = aggregate.profile_rank
