@@ -71,10 +71,9 @@ def method_rows(pts, fits, costs, z_steady=None):
 
 
 def to_target(row):
-    """Factor on a method's work that brings its phi and b errors to the targets, errors
-    falling as 1/sqrt(work) (averaging time): the larger of (err / target)^2, at least 1."""
-    t = frictionmethods.TARGET
-    return max(1.0, (row["phi_err"] / t["phi_err"]) ** 2, (row["b_err"] / t["b_err"]) ** 2)
+    """Factor on a method's work that brings its phi and b errors to the targets
+    (lib.frictionmethods.target_factor: errors falling as 1/sqrt(averaging time))."""
+    return frictionmethods.target_factor(row["phi_err"], row["b_err"])
 
 
 def methods_table(pts, fits, costs, z_steady):

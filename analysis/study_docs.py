@@ -64,8 +64,11 @@ def load(dirs):
 def _start(a):
     """How a run started: its deposit, 'continued' (lib.aggregate.is_continuation), or the
     steady state of another slope it was started from (a friction-law run; 'continued, from
-    17°' for one continued at its slope, lib.frictionmethods.continuation)."""
+    17°' for one continued at its slope, lib.frictionmethods.continuation; 'extended' for a
+    point averaged longer, lib.aggregate.is_extension)."""
     if a.get("init"):
+        if aggregate.is_extension(a):
+            return "extended"
         if aggregate.is_continuation(a):
             return "continued"
         if aggregate.continues_at_its_slope(a):      # a law run continued (frictionmethods)
@@ -400,6 +403,8 @@ def cost_table(runs, ramps):
     for a in (run.attrs for _, run in runs):
         if a["L"] != PAPER_L:
             part = f"cell length: the mixtures with fewest large grains in L = {a['L']:g}"
+        elif aggregate.is_extension(a):
+            part = "friction laws: their points averaged longer (campaigns/friction --to-targets)"
         elif a.get("init") and not aggregate.is_continuation(a):
             part = "friction laws: method c steady runs from a 17° state"
         elif not a.get("init") and not aggregate.is_own_start(a):

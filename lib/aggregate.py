@@ -13,7 +13,7 @@ import numpy as np
 from . import frictionmethods, summary
 
 __all__ = ["COLUMNS", "summarise", "write_csv", "read_csv", "why_unusable", "deposit_theta",
-           "continues_at_its_slope", "is_continuation", "is_own_start", "profile_rank"]
+           "continues_at_its_slope", "is_extension", "is_continuation", "is_own_start", "profile_rank"]
 
 PARAM_COLUMNS = ("Dr", "Sr", "theta", "H", "L", "kn", "dtFrac", "e", "mu", "seed", "detectSteady")
 
@@ -67,14 +67,21 @@ def continues_at_its_slope(attrs):
                                             - float(attrs["theta"])) < 1e-6
 
 
+def is_extension(attrs):
+    """True for a run that averages a steady flow longer (lib.frictionmethods.extension): it
+    continues a result at its slope (:func:`continues_at_its_slope`) and averages from its
+    start (detectSteady=0). A point of a friction law of its own, never a profile run."""
+    return continues_at_its_slope(attrs) and not int(attrs.get("detectSteady", 1))
+
+
 def is_continuation(attrs):
     """True for a run that continues a profile run at its own slope
     (:func:`continues_at_its_slope`) in a chain that began from a deposit at that slope
     (:func:`deposit_theta`): a profile run like its init (Dr 3 Sr 1/4, not steady by its
     2000 t0 cap). Not one: runs with ``init=`` at another slope (friction-law runs), the
     continuation of such a run (lib.frictionmethods.plan: a law run not steady by its cap),
-    and those written before ``init_theta`` was recorded."""
-    return (continues_at_its_slope(attrs)
+    extensions (:func:`is_extension`), and those written before ``init_theta`` was recorded."""
+    return (continues_at_its_slope(attrs) and not is_extension(attrs)
             and abs(deposit_theta(attrs) - float(attrs["theta"])) < 1e-6)
 
 

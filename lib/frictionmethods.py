@@ -15,7 +15,13 @@ where it does (:func:`law_slopes`):
   to the new slope, then averages to its precision), plus the THETA0 run itself; a run still
   flowing but not steady by its cap is continued once over a longer span (:func:`continuation`).
 
-Pure functions: :func:`law_slopes` and :func:`plan` list the jobs (what
+A law that misses ``TARGET`` can be brought to it, on purpose (``campaigns/friction
+--to-targets``), by averaging each of its points longer: every point's flow is continued at
+its slope from its final state, averaged whole (:func:`extension`), for as long as the
+errors falling as 1/sqrt(averaging time) say (:func:`target_factor`); the extension is a
+point of its own, independent of the one it continues.
+
+Pure functions: :func:`law_slopes`, :func:`plan` and :func:`extensions` list the jobs (what
 ``campaigns/friction`` runs), :func:`method_of` sorts a result into its method (analysis/friction_law.py fits each method's
 points), :func:`marginal_cost` and :func:`choose` pick the campaign's method.
 Units: slopes deg, rates deg/t0.
@@ -29,8 +35,9 @@ import os
 from lib import params
 
 __all__ = ["THETA0", "THETA_TOP", "SLOPES", "RATE_SLOW", "RATE_FAST", "STEADY_STOP",
-           "CONTINUE_SPAN", "CAMPAIGN", "TARGET", "STEADY", "UNSTEADY", "LOST", "METHODS", "Job",
-           "law_slopes", "continuation", "plan", "plan_folder", "is_start_slope", "ramp_name",
+           "CONTINUE_SPAN", "EXTEND_MIN", "EXTEND_STEP", "EXTENDED", "CAMPAIGN", "TARGET", "STEADY",
+           "UNSTEADY", "LOST", "METHODS", "Job", "law_slopes", "continuation", "plan", "plan_folder",
+           "target_factor", "extension", "extensions", "is_start_slope", "ramp_name",
            "method_of", "marginal_cost", "meets", "choose"]
 
 THETA0 = 17.0               #: deg, the campaign's slope: every method starts from its steady state
@@ -46,6 +53,13 @@ STEADY_STOP = {"precision": 0.03, "tEnd": 1500.0}
 #: period of ~1000 t0, which the default 3 x 200 t0 span sees as a trend (docs/study.md,
 #: "unsteady"); the continuation averages at least one span (tAvg = 3 windows)
 CONTINUE_SPAN = 2.0
+#: t0, the least averaging time of an extension (:func:`extension`; a detection window, so
+#: that its 10 blocks are longer than the flow's correlation time), and the step its length
+#: is rounded up to
+EXTEND_MIN, EXTEND_STEP = 200.0, 50.0
+#: the cost kind of extensions (analysis/friction_law.load_points, :func:`marginal_cost`):
+#: at THETA0 too they are the law's work, not the profile run's
+EXTENDED = "extended"
 
 #: the method the campaign measures every mixture's law with (campaigns/reproduce): the
 #: cheapest that met the targets on the comparison's scenes, docs/study.md "friction-law methods"
@@ -152,8 +166,7 @@ def plan(source, source_params, run_name, methods="abc", outcome=lambda name: No
         raise ValueError(f"source {source} is at theta={start:g} deg: the methods start at "
                          f"{THETA0:g} deg, or at the lowest slope below {min(SLOPES):g} where the "
                          f"mixture flows")
-    grains = {k: source_params[k] for k in ("Dr", "Sr", "H", "L", "poly", "seed")
-              if k in source_params}
+    grains = {k: source_params[k] for k in params.GRAIN_DEFINING if k in source_params}
     src_name = os.path.basename(source)
     folder = os.path.dirname(source)
 
@@ -188,6 +201,44 @@ def plan(source, source_params, run_name, methods="abc", outcome=lambda name: No
         jobs.append(Job("a", "ramp", dict(source=source, rate=RATE_SLOW, thetaEnd=top),
                         "ramps/" + ramp_name(source, RATE_SLOW, top), (src_name, top_run)))
     return jobs
+
+
+def target_factor(phi_err, b_err):
+    """Factor on a law's averaging time that brings its errors to TARGET, errors falling as
+    1/sqrt(averaging time) (independent blocks, lib.stats): the larger of (err / target)^2,
+    at least 1 (1: the law meets TARGET)."""
+    return max(1.0, (phi_err / TARGET["phi_err"]) ** 2, (b_err / TARGET["b_err"]) ** 2)
+
+
+def extension(path, attrs, run_name, factor):
+    """The job that averages the steady chute result at ``path`` (root attributes ``attrs``:
+    its slope, grains, ``t_avg_from`` and ``t_reached`` in t0) ``factor - 1`` times as long
+    again: continued at its slope from its final state, averaged whole (detectSteady=0, tAvg
+    = tEnd: it starts in the steady state the result ended in), at least EXTEND_MIN, rounded
+    up to EXTEND_STEP. Named after the result with '-extended'; ``path`` as the job will name
+    it (relative to the repository)."""
+    averaged = float(attrs["t_reached"]) - float(attrs["t_avg_from"])
+    if not (factor > 1.0 and averaged > 0.0):
+        raise ValueError(f"extension of {os.path.basename(path)}: needs factor > 1 and an "
+                         f"averaging time > 0 t0, got factor={factor!r}, {averaged:g} t0 averaged")
+    span = max(EXTEND_MIN, EXTEND_STEP * math.ceil((factor - 1.0) * averaged / EXTEND_STEP - 1e-9))
+    p = {k: getattr(attrs[k], "item", lambda: attrs[k])() for k in params.GRAIN_DEFINING
+         if k in attrs}                                  # numpy scalars as Python numbers
+    p.update(theta=float(attrs["theta"]), init=path, detectSteady=0, tAvg=span, tEnd=span,
+             description=os.path.basename(path)[:-3] + "-extended")
+    return Job("c", "run", p, run_name(p), (os.path.basename(path),))
+
+
+def extensions(points, phi_err, b_err, run_name):
+    """The extensions (:func:`extension`) of every point of one law, whose fit has errors
+    ``phi_err``, ``b_err``, that bring it to TARGET: each point averaged target_factor times
+    as long, which divides every point's errors, and so the law's, by sqrt(target_factor).
+    ``points`` are the law's steady chute results [(path, attrs)] other than extensions
+    (lib.aggregate.is_extension). [] for a law that meets TARGET."""
+    factor = target_factor(phi_err, b_err)
+    if factor <= 1.0:
+        return []
+    return [extension(path, attrs, run_name, factor) for path, attrs in points]
 
 
 def plan_folder(sources, directory, methods, run_name, outcome):
@@ -227,7 +278,8 @@ def marginal_cost(method, spent):
     the unloaded rate, independent of the machine's load; kind LOST: the chute runs that gave
     no point, failed or unsteady). Method c: its runs other than those at the mixture's lowest
     slope (its profile run and replicas, which every method starts from), the lost ones
-    included (Dr 8 Sr 3/4's failed 21 deg run is what found its range); a and b: their ramps,
+    included (Dr 8 Sr 3/4's failed 21 deg run is what found its range), and its extensions
+    (kind EXTENDED, at THETA0 too: :func:`extensions`); a and b: their ramps,
     b also its down leg's start, the steady run at the mixture's top slope (the highest steady
     one; shared with c when both are measured).
     """
@@ -235,6 +287,7 @@ def marginal_cost(method, spent):
     start = min((e[0] for e in steady), default=THETA0)
     if method == "c":
         mine = [e for e in steady + list(spent.get(LOST, [])) if e[0] > start + 1e-6]
+        mine += list(spent.get(EXTENDED, []))
     else:
         mine = list(spent.get(method, []))
         if method == "b":

@@ -14,9 +14,10 @@ from tests.conftest import ROOT
 PHI, B = 0.26, 0.6
 
 
-def bagnold_run(theta, sr=0.0, dr=1.0, h=30.0, n_blocks=8, seed=0, beta=1.0):
+def bagnold_run(theta, sr=0.0, dr=1.0, h=30.0, n_blocks=8, seed=0, beta=1.0, tau_noise=0.0):
     """A steady run whose profiles are an exact Bagnold layer with I = (tan theta - PHI) / B,
-    I taken with the length d_s D(y)^beta (beta = 1: I_D of eq. 6 is constant)."""
+    I taken with the length d_s D(y)^beta (beta = 1: I_D of eq. 6 is constant); its blocks'
+    shear stress scattered by the relative ``tau_noise`` besides (errors on mu*)."""
     rng = np.random.default_rng(seed)
     th = np.radians(theta)
     i_true = (np.tan(th) - PHI) / B
@@ -38,6 +39,10 @@ def bagnold_run(theta, sr=0.0, dr=1.0, h=30.0, n_blocks=8, seed=0, beta=1.0):
     blocks = {"nu": np.tile(nu, (n_blocks, 1)), "nu_s": np.tile(nu_s, (n_blocks, 1)),
               "nu_l": np.tile(nu_l, (n_blocks, 1)), "vx": vx * noise,
               "sigma": sigma * (1 + 0.005 * rng.normal(size=(n_blocks, 1, 1, 1)))}
+    if tau_noise:
+        shear = 1 + tau_noise * rng.normal(size=(n_blocks, 1))
+        blocks["sigma"][:, :, 0, 1] *= shear
+        blocks["sigma"][:, :, 1, 0] *= shear
     pr = Profiles(edges=edges, y=y, nu=nu, nu_s=nu_s, nu_l=nu_l, vx=vx, sigma=sigma,
                   sigma_kin=0 * sigma, nu_err=z, nu_s_err=z, nu_l_err=z, vx_err=0.005 * vx,
                   sigma_err=0.005 * np.abs(sigma), n_samples=100, t_first=0, t_last=100,
@@ -244,6 +249,20 @@ def test_profile_rank_picks_the_campaign_run_of_a_mixture():
     assert rank(init="a.h5") is None and rank(theta=19.0) is None and rank(theta=15.0) is None
     mono = dict(base, Dr=1.0, Sr=0.0, graded=0)
     assert aggregate.profile_rank(mono, 17.0) < aggregate.profile_rank(dict(mono, graded=1), 17.0)
+
+
+def test_an_extension_is_a_law_point_of_its_own_never_a_profile_run():
+    """lib.frictionmethods.extension: from a steady result at its slope, averaged whole."""
+    from lib import aggregate
+    profile = dict(Dr=2.0, Sr=0.25, theta=17.0, seed=1, graded=1, layered=0, init="",
+                   status="complete", steady="steady", detectSteady=1)
+    ext = dict(profile, graded=0, init="p.h5", init_theta=17.0, deposit_theta=17.0,
+               detectSteady=0)
+    assert aggregate.is_extension(ext) and not aggregate.is_continuation(ext)
+    assert aggregate.profile_rank(ext, 17.0) is None and aggregate.profile_rank(profile, 17.0)
+    assert not aggregate.is_extension(dict(ext, detectSteady=1))   # a continuation, detected
+    assert not aggregate.is_extension(profile)
+    assert aggregate.is_extension(dict(ext, theta=19.0, init_theta=19.0))   # of a law run
 
 
 def test_a_continuation_at_its_slope_is_a_profile_run_and_wins_over_an_unsteady_one():

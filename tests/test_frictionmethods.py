@@ -107,6 +107,49 @@ def test_a_continuation_is_a_valid_named_campaign_row():
     assert batch.table_row(cont.params)["description"] == cont.out[:-3]
 
 
+def test_target_factor_is_the_larger_squared_ratio_to_the_targets():
+    t = fm.TARGET
+    assert fm.target_factor(t["phi_err"], t["b_err"]) == 1.0
+    assert fm.target_factor(0.5 * t["phi_err"], 0.5 * t["b_err"]) == 1.0      # at least 1
+    assert fm.target_factor(2 * t["phi_err"], 0.5 * t["b_err"]) == pytest.approx(4.0)
+    assert fm.target_factor(t["phi_err"], 1.5 * t["b_err"]) == pytest.approx(2.25)
+
+
+POINT = "campaigns/results/paper/chute-Dr2-Sr0.25-theta19-H30-seed1-tEnd1500.h5"
+POINT_ATTRS = dict(ATTRS, Dr=2.0, Sr=0.25, theta=19.0, t_avg_from=100.0, t_reached=700.0,
+                   init="/elsewhere/its-start.h5", tEnd=1500.0, precision=0.03)
+
+
+@pytest.mark.parametrize("factor, span", [(2.5, 900.0), (1.9, 550.0), (1.1, fm.EXTEND_MIN)])
+def test_an_extension_averages_a_point_factor_minus_one_times_as_long_again(factor, span):
+    """600 t0 averaged: 1.5 x 600 = 900; 0.9 x 600 = 540 rounded up to 550; 60 -> the least."""
+    import numpy as np
+    from lib import batch
+    attrs = dict(POINT_ATTRS, seed=np.int64(1), H=np.float64(30.0))     # as h5py gives them
+    job = fm.extension(POINT, attrs, batch.result_name, factor)
+    p = job.params
+    assert p["tAvg"] == p["tEnd"] == span and p["detectSteady"] == 0
+    assert p["theta"] == 19.0 and p["init"] == POINT and p["seed"] == 1 and type(p["seed"]) is int
+    assert "precision" not in p and "graded" not in p          # the point's own stop is no rule here
+    assert job.out == os.path.basename(POINT)[:-3] + "-extended.h5"
+    assert job.needs == (os.path.basename(POINT),) and job.method == "c" and job.kind == "run"
+    row = batch.table_row(p)                               # a valid named campaign row
+    assert batch.job_params(row)["tAvg"] == span and batch.result_name(p) == job.out
+
+
+def test_extensions_of_a_law_that_misses_the_targets_and_of_one_that_meets_them():
+    from lib import batch
+    points = [(POINT.replace("theta19", f"theta{t}"), dict(POINT_ATTRS, theta=float(t)))
+              for t in (17, 19, 21)]
+    t = fm.TARGET
+    jobs = fm.extensions(points, 2 * t["phi_err"], t["b_err"], batch.result_name)   # factor 4
+    assert [j.params["theta"] for j in jobs] == [17.0, 19.0, 21.0]
+    assert all(j.params["tEnd"] == 1800.0 for j in jobs)        # 3 x 600 t0 again
+    assert fm.extensions(points, t["phi_err"], 0.9 * t["b_err"], batch.result_name) == []
+    with pytest.raises(ValueError, match="averaging time > 0"):
+        fm.extension(POINT, dict(POINT_ATTRS, t_reached=100.0), batch.result_name, 2.0)
+
+
 def test_plan_refuses_unknown_methods_and_a_source_above_the_slopes():
     with pytest.raises(ValueError, match="unknown"):
         fm.plan(SRC, ATTRS, name, "cd")
@@ -144,6 +187,10 @@ def test_marginal_cost_leaves_out_the_common_start():
     # a run that gave no point was paid for by c, and is no top for b's down leg
     spent[fm.LOST] = [(23.0, 100.0, 10.0)]
     assert fm.marginal_cost("c", spent) == (800.0, 80.0)
+    assert fm.marginal_cost("b", spent) == (850.0, 85.0)
+    # extensions are the law's work, at the start slope too
+    spent[fm.EXTENDED] = [(17.0, 50.0, 5.0), (19.0, 60.0, 6.0)]
+    assert fm.marginal_cost("c", spent) == (910.0, 91.0)
     assert fm.marginal_cost("b", spent) == (850.0, 85.0)
 
 
@@ -268,3 +315,39 @@ def test_campaigns_friction_continues_a_law_run_still_flowing_at_its_cap(tmp_pat
     assert "3 jobs: 1 complete, 2 to run" in res.stdout
     assert f"{name[:-3]}-continued.h5 (after {name})" in res.stdout
     assert "-theta18-" not in res.stdout
+
+
+@pytest.mark.parametrize("tau_noise, extended", [(0.0, False), (0.3, True)])
+def test_campaigns_friction_to_targets_extends_the_points_of_a_law_that_misses_them(
+        tmp_path, tau_noise, extended):
+    """A law whose three runs have ended: with --to-targets each point gets its extension if
+    the fit misses the targets (mu* scattered by 30 % per block), none if it meets them; the
+    plan without the option, and with another method, is unchanged or refused."""
+    import dataclasses
+    from lib import h5schema
+    from tests.test_analysis import bagnold_run
+    src = tmp_path / "chute-Dr2-Sr0.25-theta17-H30-seed1-graded1.h5"
+
+    def write(path, theta, seed):
+        run, _ = bagnold_run(theta, 0.25, 2.0, n_blocks=4, seed=seed, tau_noise=tau_noise)
+        h5schema.write_run(path, dataclasses.replace(
+            run, attrs=dict(run.attrs, graded=1, t_reached=600.0, t_avg_from=200.0)))
+
+    write(src, 17.0, 0)
+    res = friction(src, "--dry-run")
+    names = [ln.split()[2] for ln in res.stdout.splitlines() if ln.startswith("  c run")]
+    assert len(names) == 2, res.stdout
+    for k, n in enumerate(names):
+        write(tmp_path / n, 19.0 if "-theta19-" in n else 21.0, k + 1)
+    assert "2 jobs: 2 complete, 0 to run" in friction(src, "--dry-run").stdout
+    res = friction(src, "--to-targets", "--dry-run")
+    assert res.returncode == 0, res.stderr
+    lines = [ln for ln in res.stdout.splitlines() if "-extended.h5" in ln]
+    if not extended:
+        assert not lines and "2 jobs: 2 complete, 0 to run" in res.stdout
+        return
+    assert "5 jobs: 2 complete, 3 to run" in res.stdout
+    for n in [src.name] + names:
+        assert f"  c run {n[:-3]}-extended.h5 (after {n})" in lines
+    res = friction(src, "--to-targets", "--methods", "abc", "--dry-run")
+    assert res.returncode == 2 and "--to-targets extends method c" in res.stderr

@@ -131,6 +131,16 @@ def test_a_continuation_takes_the_row_of_a_run_not_steady_and_a_longer_cell_is_c
     gen = study_docs.blocks([str(tmp_path / "p")], cell=str(tmp_path / "c2"))
     assert "Dr 3 Sr 0.25 seed 1 at 17° (graded, L = 100, 2000 t0) | 10 |" in gen[
         (study_docs.STUDY, "unsteady")]
+    # a law point averaged longer (lib.frictionmethods.extension) is the laws' work, its own part
+    write(tmp_path / "p" / "law-extended.h5", theta=19.0, init="law-continued.h5",
+          init_theta=19.0, deposit_theta=17.0, detectSteady=0, t_reached=400.0, wall_time=360.0)
+    gen = study_docs.blocks([str(tmp_path / "p")], cell=str(tmp_path / "none"))
+    cost = gen[(study_docs.STUDY, "cost")]
+    assert ("| friction laws: their points averaged longer (campaigns/friction --to-targets) | 1 "
+            "| 0.10 |") in cost
+    assert "| friction laws: method c steady runs from a 17° state | 2 | 0.33 |" in cost
+    assert "(the parts *profiles* and *friction laws*: 5 results)" in cost
+    assert "| 3 | 0.25 | continued | steady | 300 / 700 |" in gen[(study_docs.STUDY, "mixtures")]
 
 
 def test_the_error_model_in_force_is_the_one_the_committed_replicas_give():
