@@ -35,7 +35,7 @@ import os
 from lib import params
 
 __all__ = ["THETA0", "THETA_TOP", "SLOPES", "RATE_SLOW", "RATE_FAST", "STEADY_STOP",
-           "CONTINUE_SPAN", "EXTEND_MIN", "EXTEND_STEP", "EXTENDED", "CAMPAIGN", "TARGET", "STEADY",
+           "CONTINUE_SPAN", "EXTEND_STEP", "EXTENDED", "CAMPAIGN", "TARGET", "STEADY",
            "UNSTEADY", "LOST", "METHODS", "Job", "law_slopes", "continuation", "plan", "plan_folder",
            "target_factor", "extension", "extensions", "is_start_slope", "ramp_name",
            "method_of", "marginal_cost", "meets", "choose"]
@@ -53,10 +53,8 @@ STEADY_STOP = {"precision": 0.03, "tEnd": 1500.0}
 #: period of ~1000 t0, which the default 3 x 200 t0 span sees as a trend (docs/study.md,
 #: "unsteady"); the continuation averages at least one span (tAvg = 3 windows)
 CONTINUE_SPAN = 2.0
-#: t0, the least averaging time of an extension (:func:`extension`; a detection window, so
-#: that its 10 blocks are longer than the flow's correlation time), and the step its length
-#: is rounded up to
-EXTEND_MIN, EXTEND_STEP = 200.0, 50.0
+#: t0, the step an extension's length is rounded up to (:func:`extension`)
+EXTEND_STEP = 50.0
 #: the cost kind of extensions (analysis/friction_law.load_points, :func:`marginal_cost`):
 #: at THETA0 too they are the law's work, not the profile run's
 EXTENDED = "extended"
@@ -213,15 +211,18 @@ def target_factor(phi_err, b_err):
 def extension(path, attrs, run_name, factor):
     """The job that averages the steady chute result at ``path`` (root attributes ``attrs``:
     its slope, grains, ``t_avg_from`` and ``t_reached`` in t0) ``factor - 1`` times as long
-    again: continued at its slope from its final state, averaged whole (detectSteady=0, tAvg
-    = tEnd: it starts in the steady state the result ended in), at least EXTEND_MIN, rounded
-    up to EXTEND_STEP. Named after the result with '-extended'; ``path`` as the job will name
-    it (relative to the repository)."""
+    again, and at least as long as the result itself: continued at its slope from its final
+    state, averaged whole (detectSteady=0, tAvg = tEnd: it starts in the steady state the
+    result ended in), rounded up to EXTEND_STEP. Never shorter than its point, it is a second
+    window as long that also tests the point's error bar, and one that spans the slow swings
+    a short one would sample a phase of (Dr 8 Sr 1/4 at 17 deg: v_x fell 6 % over the first
+    200 t0, session 12). Named after the result with '-extended'; ``path`` as the job will
+    name it (relative to the repository)."""
     averaged = float(attrs["t_reached"]) - float(attrs["t_avg_from"])
     if not (factor > 1.0 and averaged > 0.0):
         raise ValueError(f"extension of {os.path.basename(path)}: needs factor > 1 and an "
                          f"averaging time > 0 t0, got factor={factor!r}, {averaged:g} t0 averaged")
-    span = max(EXTEND_MIN, EXTEND_STEP * math.ceil((factor - 1.0) * averaged / EXTEND_STEP - 1e-9))
+    span = EXTEND_STEP * math.ceil(max(1.0, factor - 1.0) * averaged / EXTEND_STEP - 1e-9)
     p = {k: getattr(attrs[k], "item", lambda: attrs[k])() for k in params.GRAIN_DEFINING
          if k in attrs}                                  # numpy scalars as Python numbers
     p.update(theta=float(attrs["theta"]), init=path, detectSteady=0, tAvg=span, tEnd=span,

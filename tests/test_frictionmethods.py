@@ -120,12 +120,16 @@ POINT_ATTRS = dict(ATTRS, Dr=2.0, Sr=0.25, theta=19.0, t_avg_from=100.0, t_reach
                    init="/elsewhere/its-start.h5", tEnd=1500.0, precision=0.03)
 
 
-@pytest.mark.parametrize("factor, span", [(2.5, 900.0), (1.9, 550.0), (1.1, fm.EXTEND_MIN)])
-def test_an_extension_averages_a_point_factor_minus_one_times_as_long_again(factor, span):
-    """600 t0 averaged: 1.5 x 600 = 900; 0.9 x 600 = 540 rounded up to 550; 60 -> the least."""
+@pytest.mark.parametrize("factor, span, averaged", [(2.5, 900.0, 600.0), (2.85, 550.0, 290.0),
+                                                    (1.1, 600.0, 600.0), (1.9, 300.0, 290.0)])
+def test_an_extension_averages_a_point_factor_minus_one_times_as_long_again(factor, span,
+                                                                             averaged):
+    """1.5 x 600 = 900; 1.85 x 290 = 536.5 rounded up to 550 (the step); 0.1 x 600 and 0.9 x 290
+    shorter than the point itself: as long as it, rounded up."""
     import numpy as np
     from lib import batch
-    attrs = dict(POINT_ATTRS, seed=np.int64(1), H=np.float64(30.0))     # as h5py gives them
+    attrs = dict(POINT_ATTRS, seed=np.int64(1), H=np.float64(30.0),     # as h5py gives them
+                 t_reached=100.0 + averaged)
     job = fm.extension(POINT, attrs, batch.result_name, factor)
     p = job.params
     assert p["tAvg"] == p["tEnd"] == span and p["detectSteady"] == 0
