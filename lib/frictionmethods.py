@@ -35,7 +35,7 @@ import os
 from lib import params
 
 __all__ = ["THETA0", "THETA_TOP", "SLOPES", "RATE_SLOW", "RATE_FAST", "STEADY_STOP",
-           "CONTINUE_SPAN", "EXTEND_STEP", "EXTENDED", "CAMPAIGN", "TARGET", "STEADY",
+           "CONTINUE_SPAN", "EXTEND_STEP", "EXTEND_SUFFIX", "EXTENDED", "CAMPAIGN", "TARGET", "STEADY",
            "UNSTEADY", "LOST", "METHODS", "Job", "law_slopes", "continuation", "plan", "plan_folder",
            "target_factor", "extension", "extensions", "is_start_slope", "ramp_name",
            "method_of", "marginal_cost", "meets", "choose"]
@@ -55,6 +55,8 @@ STEADY_STOP = {"precision": 0.03, "tEnd": 1500.0}
 CONTINUE_SPAN = 2.0
 #: t0, the step an extension's length is rounded up to (:func:`extension`)
 EXTEND_STEP = 50.0
+#: the ending of an extension's name (its ``description``): '<point>-extended'
+EXTEND_SUFFIX = "-extended"
 #: the cost kind of extensions (analysis/friction_law.load_points, :func:`marginal_cost`):
 #: at THETA0 too they are the law's work, not the profile run's
 EXTENDED = "extended"
@@ -226,7 +228,7 @@ def extension(path, attrs, run_name, factor):
     p = {k: getattr(attrs[k], "item", lambda: attrs[k])() for k in params.GRAIN_DEFINING
          if k in attrs}                                  # numpy scalars as Python numbers
     p.update(theta=float(attrs["theta"]), init=path, detectSteady=0, tAvg=span, tEnd=span,
-             description=os.path.basename(path)[:-3] + "-extended")
+             description=os.path.basename(path)[:-3] + EXTEND_SUFFIX)
     return Job("c", "run", p, run_name(p), (os.path.basename(path),))
 
 

@@ -351,6 +351,7 @@ def test_campaigns_friction_to_targets_extends_the_points_of_a_law_that_misses_t
         assert not lines and "2 jobs: 2 complete, 0 to run" in res.stdout
         return
     assert "5 jobs: 2 complete, 3 to run" in res.stdout
+    assert "3 extensions to the targets: " in res.stdout and " core-min at " in res.stdout
     for n in [src.name] + names:
         assert f"  c run {n[:-3]}-extended.h5 (after {n})" in lines
     res = friction(src, "--to-targets", "--methods", "abc", "--dry-run")
