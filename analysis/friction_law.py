@@ -32,7 +32,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from lib import aggregate, batch, friction, frictionmethods, inputs, params, summary  # noqa: E402
+from lib import aggregate, batch, friction, frictionmethods, inputs, params, results, summary  # noqa: E402
 
 FIELDS = ("kind", "Dr", "Sr", "n", "phi", "phi_err", "b", "b_err", "cov", "chi2", "dof")
 #: the groups fitted, in this order: the methods of lib/frictionmethods.py, then other ramps
@@ -131,6 +131,29 @@ def fit_groups(pts):
             rows.append(dict(kind=kind, Dr=key[0], Sr=key[1], n=f.n, phi=f.phi, phi_err=f.phi_err,
                              b=f.b, b_err=f.b_err, cov=f.cov, chi2=f.chi2, dof=f.dof))
     return rows
+
+
+def extension_plan(paths, mixtures, run_name):
+    """{mixture key: [lib.frictionmethods.Job]}: the extensions (lib.frictionmethods
+    .extensions) that bring the method-c law of each key of ``mixtures`` to the targets, its
+    fit made from the steady chute results among ``paths`` other than extensions (so the plan
+    stays the same however many of them have run); [] for a law that meets them, no key for
+    one that cannot be fitted. ``run_name`` is the campaign's naming rule
+    (lib.batch.result_name)."""
+    points = {}
+    for path in paths:
+        kind, _, attrs = results.state(path)
+        if (kind == "run" and not aggregate.why_unusable(attrs) and not aggregate.is_extension(attrs)
+                and mixture(attrs) in mixtures):
+            points.setdefault(mixture(attrs), []).append((path, attrs))
+    plan = {}
+    for key in sorted(points):
+        fits = [r for r in fit_groups(load_points([p for p, _ in points[key]]))
+                if r["kind"] == STEADY]
+        if fits:
+            plan[key] = frictionmethods.extensions(points[key], fits[0]["phi_err"],
+                                                   fits[0]["b_err"], run_name)
+    return plan
 
 
 def plot(pts, rows, path, ax=None):

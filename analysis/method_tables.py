@@ -111,27 +111,42 @@ def methods_table(pts, fits, costs, z_steady):
     return "\n".join(lines)
 
 
-def laws_table(pts, fits, costs):
+def laws_table(pts, fits, costs, left=None):
     """Markdown: every mixture's law by the campaign's method (lib.frictionmethods.CAMPAIGN):
     points and slopes, φ, b, χ²/dof, whether it meets the targets, the work its law runs took
-    (lib.frictionmethods.marginal_cost, core-minutes at the unloaded rate) and the work that
-    would reach the targets (:func:`to_target`)."""
+    (lib.frictionmethods.marginal_cost, core-minutes at the unloaded rate) and, for a law that
+    misses them, the extensions of its points not run yet (``left``: {mixture key: [work in
+    core-seconds of each]}, analysis/friction_law.extension_plan; none left: all have run),
+    with a summary line."""
     method = frictionmethods.CAMPAIGN
     t = frictionmethods.TARGET
+    left = left or {}
     lines = ["| mixture | points | slopes (deg) | φ | b | χ²/dof | meets φ ± "
-             f"{t['phi_err']:g}, b ± {t['b_err']:g} | work (core-min) | work to reach the "
-             "targets (core-min) |", "|" + "---|" * 9]
+             f"{t['phi_err']:g}, b ± {t['b_err']:g} | work (core-min) | extensions to the "
+             "targets left: jobs, core-min |", "|" + "---|" * 9]
+    missing, todo = 0, []
     for f in (r for r in fits if r["kind"] == method):
         key = (f["Dr"], f["Sr"])
         spent = {m: v for (k, m), v in costs.items() if k == key}
         work = frictionmethods.marginal_cost(method, spent)[1] / 60
         ok = (f["phi_err"] <= t["phi_err"], f["b_err"] <= t["b_err"])
         meets = "yes" if all(ok) else ("b no" if ok[0] else "φ no" if ok[1] else "no")
+        ext = "–"
+        if not all(ok):
+            missing += 1
+            mine = left.get(key, [])
+            todo += mine
+            ext = f"{len(mine)}, {sum(mine) / 60:.0f}" if mine else "none (all run)"
         slopes = sorted({round(p[2], 1) for p in pts if p[0] == key and p[1] == method})
         lines.append(f"| {params.mixture_name(*key)} | {f['n']} | "
                      f"{', '.join(f'{x:g}' for x in slopes)} | {pm(f['phi'], f['phi_err'])} | "
                      f"{pm(f['b'], f['b_err'])} | "
                      f"{f['chi2'] / f['dof'] if f['dof'] > 0 else math.nan:.2f} | {meets} | "
-                     f"{work:.0f} | {work * to_target(f):.0f} |")
-    return "\n".join(lines) if len(lines) > 2 else "No law measured yet."
-
+                     f"{work:.0f} | {ext} |")
+    if len(lines) == 2:
+        return "No law measured yet."
+    lines += ["", f"{missing} of {len(lines) - 2} laws miss the targets; the extensions of "
+                  f"their points not run yet: {len(todo)} jobs, {sum(todo) / 3600:.1f} core-hours "
+                  f"at the unloaded rate (`campaigns/friction --table campaigns/paper.table "
+                  f"--to-targets`)."]
+    return "\n".join(lines)

@@ -471,6 +471,17 @@ def estimate_block(table=PAPER_TABLE):
     return "\n".join(lines)
 
 
+def extensions_left(files, fits):
+    """{mixture key: [work in core-seconds of each extension not run yet]} for the laws of the
+    campaign's method among ``fits`` (analysis/friction_law.extension_plan over the results
+    ``files``; an extension is run when its result is in the folder of its point)."""
+    keys = {(f["Dr"], f["Sr"]) for f in fits if f["kind"] == frictionmethods.CAMPAIGN}
+    plan = friction_law.extension_plan(files, keys, batch.result_name)
+    return {key: [batch.job_cost(batch.job_params(batch.table_row(j.params)))[2] for j in jobs
+                  if not os.path.exists(os.path.join(os.path.dirname(j.params["init"]), j.out))]
+            for key, jobs in plan.items()}
+
+
 def blocks(dirs, cell=CELL_RESULTS):
     """{(file, block name): markdown} of every generated block, from the results folders
     ``dirs`` and the folder of runs in a longer cell ``cell`` (if it exists)."""
@@ -495,7 +506,7 @@ def blocks(dirs, cell=CELL_RESULTS):
         (STUDY, "claims"): claims_table(steady, fits, runs),
         (STUDY, "friction-methods"): method_tables.methods_table(
             pts, fits, costs, method_tables.steadiness_of_ramps(runs, ramps)),
-        (STUDY, "laws"): method_tables.laws_table(pts, fits, costs),
+        (STUDY, "laws"): method_tables.laws_table(pts, fits, costs, extensions_left(files, fits)),
         (STUDY, "cost"): cost_table(runs + cell_runs, ramps),
         (STUDY, "few-large"): halves_table(runs),
         (STUDY, "cell"): cell_table(cell_runs, steady),

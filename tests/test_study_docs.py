@@ -183,7 +183,16 @@ def test_laws_table_says_which_law_misses_the_targets_and_the_work_that_would_me
     pts = [((4.0, 0.75), "c", th, 0.04, 0.001, 0.3, 0.002) for th in (17.0, 19.0, 21.0)]
     costs = {((4.0, 0.75), "c"): [(17.0, 600.0, 600.0), (19.0, 300.0, 300.0),
                                   (21.0, 300.0, 300.0)]}
-    table = method_tables.laws_table(pts, fits, costs).splitlines()
-    assert len(table) == 3                                   # the campaign's method only
+    left = {(4.0, 0.75): [600.0, 1200.0, 1800.0]}            # its extensions, core-seconds
+    table = method_tables.laws_table(pts, fits, costs, left).splitlines()
+    assert len(table) == 5                                   # the campaign's method only
     assert table[2] == ("| Dr 4 Sr 0.75 | 3 | 17, 19, 21 | 0.2700 ± 0.0040 | 0.90 ± 0.16 | 1.00 "
-                        "| b no | 10 | 40 |")                # (0.16 / 0.08)^2 = 4 times the work
+                        "| b no | 10 | 3, 60 |")
+    assert table[4] == ("1 of 1 laws miss the targets; the extensions of their points not run "
+                        "yet: 3 jobs, 1.0 core-hours at the unloaded rate (`campaigns/friction "
+                        "--table campaigns/paper.table --to-targets`).")
+    table = method_tables.laws_table(pts, fits, costs, {(4.0, 0.75): []}).splitlines()
+    assert table[2].endswith("| b no | 10 | none (all run) |")
+    fits[0].update(b_err=0.05)                               # a law that meets them
+    table = method_tables.laws_table(pts, fits, costs, left).splitlines()
+    assert table[2].endswith("| yes | 10 | – |") and table[4].startswith("0 of 1 laws miss")
