@@ -163,7 +163,7 @@ def job_cost(p, rate=RATE):
     from the calibration (lib.contact), ``rate`` in particle-steps per second."""
     from . import contact, scene
     n_s, n_l = scene.grain_counts(p["Dr"], p["Sr"], p["H"], p["L"], p["poly"])
-    cal = contact.calibrate(p["e"], p["kn"], p["ktkn"], p["dtFrac"], p["Dr"])
+    cal = contact.checked_calibration(p["e"], p["kn"], p["ktkn"], p["dtFrac"], p["Dr"])
     steps = p["tEnd"] / cal.dt
     return n_s + n_l, steps, (n_s + n_l) * steps / rate
 

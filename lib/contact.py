@@ -225,7 +225,8 @@ def calibration_limits(e, dt_frac, kn=1e5, dr=1.0, floor_only=False):
 
 @functools.lru_cache(maxsize=256)
 def checked_calibration(e, kn, ktkn, dt_frac, dr):
-    """:func:`calibrate`, cached: a campaign table checks every row before any job runs."""
+    """:func:`calibrate`, cached: a campaign table checks every row before any job runs, and
+    lib.batch.job_cost prices every result of a folder (docs regeneration: 236 calls, 20 s)."""
     return calibrate(e, kn, ktkn, dt_frac, dr)
 
 

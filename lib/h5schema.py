@@ -27,7 +27,7 @@ from .params import SPEC
 from .profiles import Profiles, widen_errors
 from .scene import Bed, Grains, Start
 
-__all__ = ["SCHEMA_VERSION", "READABLE_VERSIONS", "SUMMARY", "FINAL", "DATASETS", "DERIVED", "TIMESERIES", "Run", "write_run", "read_run",
+__all__ = ["SCHEMA_VERSION", "READABLE_VERSIONS", "SUMMARY", "FINAL", "DATASETS", "DERIVED", "TIMESERIES", "Run", "write_run", "read_run", "read_attrs",
            "write_table", "read_table", "result_stem", "final_scene", "checkpoint_sidecar",
            "RAMP_DATASETS", "write_ramp", "read_ramp", "read_final"]
 
@@ -315,16 +315,27 @@ def _dataset(f, path, a):
     ds.attrs["meaning"] = DATASETS[path][2]
 
 
+def _root_attrs(f, path) -> dict:
+    version = int(f.attrs.get("schema_version", -1))
+    if version not in READABLE_VERSIONS:
+        raise ValueError(f"{path}: schema_version {version}, this reader knows "
+                         f"{READABLE_VERSIONS}")
+    return {k: _plain(v) for k, v in f.attrs.items()}
+
+
+def read_attrs(path) -> dict:
+    """The root attributes of a file written by :func:`write_run`, nothing else read: what
+    a run's state needs (lib.results.state) without its profiles and their widening."""
+    with h5py.File(path, "r") as f:
+        return _root_attrs(f, path)
+
+
 def read_run(path, widen=True) -> Run:
     """Read a file written by :func:`write_run`; profile errors are widened for the flow's
     correlation (lib.profiles.widen_errors: ``profiles.err_factor``, ``profiles.tau_vx``)
     unless ``widen`` is False (the plain block errors as stored, to write them back)."""
     with h5py.File(path, "r") as f:
-        version = int(f.attrs.get("schema_version", -1))
-        if version not in READABLE_VERSIONS:
-            raise ValueError(f"{path}: schema_version {version}, this reader knows "
-                             f"{READABLE_VERSIONS}")
-        attrs = {k: _plain(v) for k, v in f.attrs.items()}
+        attrs = _root_attrs(f, path)
         ts = {name: f[f"timeseries/{name}"][()] for name in TIMESERIES}
         summary = None
         if "summary" in f:

@@ -46,7 +46,7 @@ def state(path):
         kind = kind_of(path) if os.path.exists(path) else None
         if kind is None:
             return None, None, None
-        attrs = h5schema.read_ramp(path)[0] if kind == "ramp" else h5schema.read_run(path).attrs
+        attrs = h5schema.read_ramp(path)[0] if kind == "ramp" else h5schema.read_attrs(path)
         return kind, str(attrs["status"]), attrs
     except (OSError, KeyError, ValueError):
         return None, None, None

@@ -34,6 +34,16 @@ def test_roundtrip(tmp_path):
     assert [p for p in os.listdir(tmp_path) if p.startswith(".tmp")] == []
 
 
+def test_read_attrs_gives_the_root_attributes_alone_and_refuses_an_unknown_schema(tmp_path):
+    path = tmp_path / "run.h5"
+    h5schema.write_run(path, make_run())
+    assert h5schema.read_attrs(path) == h5schema.read_run(path).attrs
+    with h5py.File(path, "a") as f:
+        f.attrs["schema_version"] = 99
+    with pytest.raises(ValueError, match="schema_version 99"):
+        h5schema.read_attrs(path)
+
+
 def test_never_overwrites_silently(tmp_path):
     path = tmp_path / "run.h5"
     h5schema.write_run(path, make_run())
