@@ -306,6 +306,54 @@ def halves_table(runs):
     return "\n".join(lines)
 
 
+#: the flow-summary quantities a law's points are made of (analysis/friction_law.load_points)
+POINT_QUANTITIES = ("I_D", "mu_star")
+
+
+def extensions_table(runs):
+    """Markdown: each law point and its extension (lib.aggregate.is_extension: the same flow
+    averaged longer, a window after the point's), their ⟨I_𝒟⟩ and ⟨μ*⟩ with the errors the
+    fit takes (lib.summary.of) and their difference in those combined errors: z ~ N(0, 1) if
+    the error bars hold from one window of a flow to the next; pooled Σz²/n with its 95 %
+    upper bound."""
+    by_name = {os.path.basename(p): run for p, run in runs}
+    lines = ["| mixture | slope (deg) | windows (t0): point, extension | ⟨I_𝒟⟩: point, extension "
+             "| z(I_D) | ⟨μ*⟩: point, extension | z(μ*) |", "|" + "---|" * 7]
+    pooled = {q: [] for q in POINT_QUANTITIES}
+    for path, run in runs:
+        a = run.attrs
+        point = by_name.get(os.path.basename(str(a.get("init", ""))))
+        if not aggregate.is_extension(a) or point is None:
+            continue
+        if aggregate.why_unusable(a, run.profiles is not None) or aggregate.why_unusable(
+                point.attrs, point.profiles is not None):
+            lines.append(f"| {params.mixture_name(a['Dr'], a['Sr'])} | {a['theta']:g} | – | "
+                         f"extension {a['steady']} | – | – | – |")
+            continue
+        s0, s1 = summary.of(point), summary.of(run)
+        z = {q: (s1[q] - s0[q]) / math.hypot(s0[q + "_err"], s1[q + "_err"])
+             for q in POINT_QUANTITIES}
+        for q in POINT_QUANTITIES:
+            if math.isfinite(z[q]):
+                pooled[q].append(z[q])
+        p0 = point.attrs
+        lines.append(f"| {params.mixture_name(a['Dr'], a['Sr'])} | {a['theta']:g} | "
+                     f"{p0['t_reached'] - p0['t_avg_from']:.0f}, "
+                     f"{a['t_reached'] - a['t_avg_from']:.0f} | "
+                     f"{pm(s0['I_D'], s0['I_D_err'])}, {pm(s1['I_D'], s1['I_D_err'])} | "
+                     f"{z['I_D']:+.1f} | {pm(s0['mu_star'], s0['mu_star_err'])}, "
+                     f"{pm(s1['mu_star'], s1['mu_star_err'])} | {z['mu_star']:+.1f} |")
+    if len(lines) == 2:
+        return "No law point extended yet."
+    lines += ["", "| quantity | pairs | Σz²/n | 95 % upper bound |", "|---|---|---|---|"]
+    for q, zs in pooled.items():
+        if zs:
+            n = len(zs)
+            lines.append(f"| {q} | {n} | {np.mean(np.square(zs)):.2f} | "
+                         f"{replicas.sps.chi2.ppf(0.975, n) / n:.2f} |")
+    return "\n".join(lines)
+
+
 UNSTEADY_WINDOW = 200.0     #: t0, the windows of unsteady_table (the detector's default window)
 
 
@@ -508,6 +556,7 @@ def blocks(dirs, cell=CELL_RESULTS):
             pts, fits, costs, method_tables.steadiness_of_ramps(runs, ramps)),
         (STUDY, "laws"): method_tables.laws_table(pts, fits, costs, extensions_left(files, fits)),
         (STUDY, "cost"): cost_table(runs + cell_runs, ramps),
+        (STUDY, "extensions"): extensions_table(runs),
         (STUDY, "few-large"): halves_table(runs),
         (STUDY, "cell"): cell_table(cell_runs, steady),
         (STUDY, "unsteady"): unsteady_table(runs + cell_runs),
