@@ -143,8 +143,8 @@ def extension_plan(paths, mixtures, run_name):
     points = {}
     for path in paths:
         kind, _, attrs = results.state(path)
-        if (kind == "run" and not aggregate.why_unusable(attrs) and not aggregate.is_extension(attrs)
-                and mixture(attrs) in mixtures):
+        if (kind == "run" and not aggregate.why_unusable(attrs)
+                and not aggregate.is_extension(attrs) and mixture(attrs) in mixtures):
             points.setdefault(mixture(attrs), []).append((path, attrs))
     plan = {}
     for key in sorted(points):

@@ -225,8 +225,8 @@ def extension(path, attrs, run_name, factor):
         raise ValueError(f"extension of {os.path.basename(path)}: needs factor > 1 and an "
                          f"averaging time > 0 t0, got factor={factor!r}, {averaged:g} t0 averaged")
     span = EXTEND_STEP * math.ceil(max(1.0, factor - 1.0) * averaged / EXTEND_STEP - 1e-9)
-    p = {k: getattr(attrs[k], "item", lambda: attrs[k])() for k in params.GRAIN_DEFINING
-         if k in attrs}                                  # numpy scalars as Python numbers
+    p = {k: attrs[k].item() if hasattr(attrs[k], "item") else attrs[k]   # numpy: Python
+         for k in params.GRAIN_DEFINING if k in attrs}                   # numbers, for rows
     p.update(theta=float(attrs["theta"]), init=path, detectSteady=0, tAvg=span, tEnd=span,
              description=os.path.basename(path)[:-3] + EXTEND_SUFFIX)
     return Job("c", "run", p, run_name(p), (os.path.basename(path),))
