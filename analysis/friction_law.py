@@ -133,26 +133,60 @@ def fit_groups(pts):
     return rows
 
 
-def extension_plan(paths, mixtures, run_name):
-    """{mixture key: [lib.frictionmethods.Job]}: the extensions (lib.frictionmethods
-    .extensions) that bring the method-c law of each key of ``mixtures`` to the targets, its
-    fit made from the steady chute results among ``paths`` other than extensions (so the plan
-    stays the same however many of them have run); [] for a law that meets them, no key for
-    one that cannot be fitted. ``run_name`` is the campaign's naming rule
+def table_sources(table, directory):
+    """Paths of the results in ``directory`` of the campaign table's rows at a slope the
+    friction methods start from (lib.frictionmethods.is_start_slope): the laws' sources, as
+    far as they are there."""
+    out = []
+    for _, row in batch.read_table(table):
+        p = batch.job_params(row)
+        path = os.path.join(directory, batch.job_name(row, p) + ".h5")
+        if frictionmethods.is_start_slope(p["theta"]) and os.path.exists(path):
+            out.append(path)
+    return out
+
+
+def _law_fit(points):
+    """Method c's fit (a fit_groups row) of ``points`` [(path, attrs)], None if unfittable."""
+    rows = [r for r in fit_groups(load_points([p for p, _ in points])) if r["kind"] == STEADY]
+    return rows[0] if rows else None
+
+
+def target_plan(sources, paths, run_name):
+    """{mixture key: [lib.frictionmethods.Job]}: what brings the method-c law of each source
+    to the targets (``campaigns/friction --to-targets``). Nothing for a law that meets them
+    with all its points (extensions included: the plan ends as soon as it does); else first
+    the run under its start slope (lib.frictionmethods.below), and once that has ended,
+    steady or not, the extensions (lib.frictionmethods.extensions) of every point other than
+    extensions, their factor from the fit of those points (the one below included), so the
+    plan does not move as they come in. No key for a law that cannot be fitted.
+
+    ``sources`` are the laws' start results [(path, attrs)] as campaigns/friction takes them;
+    ``paths`` the results of their folder; ``run_name`` the campaign's naming rule
     (lib.batch.result_name)."""
     points = {}
     for path in paths:
         kind, _, attrs = results.state(path)
-        if (kind == "run" and not aggregate.why_unusable(attrs)
-                and not aggregate.is_extension(attrs) and mixture(attrs) in mixtures):
+        if kind == "run" and not aggregate.why_unusable(attrs):
             points.setdefault(mixture(attrs), []).append((path, attrs))
     plan = {}
-    for key in sorted(points):
-        fits = [r for r in fit_groups(load_points([p for p, _ in points[key]]))
-                if r["kind"] == STEADY]
-        if fits:
-            plan[key] = frictionmethods.extensions(points[key], fits[0]["phi_err"],
-                                                   fits[0]["b_err"], run_name)
+    for src, src_attrs in sources:
+        key = mixture(src_attrs)
+        law = _law_fit(points.get(key, []))
+        if law is None:
+            continue
+        if frictionmethods.target_factor(law["phi_err"], law["b_err"]) <= 1.0:
+            plan[key] = []
+            continue
+        low = frictionmethods.below(src, src_attrs, run_name)
+        low_result = os.path.join(os.path.dirname(src), low.out)
+        if not (results.ran_to_end(low_result) or results.failed_before(low_result)):
+            plan[key] = [low]
+            continue
+        own = [(p, a) for p, a in points[key] if not aggregate.is_extension(a)]
+        law = _law_fit(own)
+        plan[key] = [low] + frictionmethods.extensions(own, law["phi_err"], law["b_err"],
+                                                       run_name)
     return plan
 
 

@@ -115,15 +115,15 @@ def laws_table(pts, fits, costs, left=None):
     """Markdown: every mixture's law by the campaign's method (lib.frictionmethods.CAMPAIGN):
     points and slopes, φ, b, χ²/dof, whether it meets the targets, the work its law runs took
     (lib.frictionmethods.marginal_cost, core-minutes at the unloaded rate) and, for a law that
-    misses them, the extensions of its points not run yet (``left``: {mixture key: [work in
-    core-seconds of each]}, analysis/friction_law.extension_plan; none left: all have run),
-    with a summary line."""
+    misses them, the jobs that would bring it there not run yet (``left``: {mixture key: [work
+    in core-seconds of each, at most]}, analysis/friction_law.target_plan; none left: all
+    have run), with a summary line."""
     method = frictionmethods.CAMPAIGN
     t = frictionmethods.TARGET
     left = left or {}
     lines = ["| mixture | points | slopes (deg) | φ | b | χ²/dof | meets φ ± "
-             f"{t['phi_err']:g}, b ± {t['b_err']:g} | work (core-min) | extensions to the "
-             "targets left: jobs, core-min |", "|" + "---|" * 9]
+             f"{t['phi_err']:g}, b ± {t['b_err']:g} | work (core-min) | to the targets, left: "
+             "jobs, core-min |", "|" + "---|" * 9]
     missing, todo = 0, []
     for f in (r for r in fits if r["kind"] == method):
         key = (f["Dr"], f["Sr"])
@@ -145,8 +145,9 @@ def laws_table(pts, fits, costs, left=None):
                      f"{work:.0f} | {ext} |")
     if len(lines) == 2:
         return "No law measured yet."
-    lines += ["", f"{missing} of {len(lines) - 2} laws miss the targets; the extensions of "
-                  f"their points not run yet: {len(todo)} jobs, {sum(todo) / 3600:.1f} core-hours "
-                  f"at the unloaded rate (`campaigns/friction --table campaigns/paper.table "
-                  f"--to-targets`)."]
+    lines += ["", f"{missing} of {len(lines) - 2} laws miss the targets; the jobs that would "
+                  f"bring them there not run yet: {len(todo)}, at most "
+                  f"{sum(todo) / 3600:.1f} core-hours at the unloaded rate (`campaigns/friction "
+                  f"--table campaigns/paper.table --to-targets`; a law's extensions are known "
+                  f"once its run below has ended)."]
     return "\n".join(lines)

@@ -519,14 +519,15 @@ def estimate_block(table=PAPER_TABLE):
     return "\n".join(lines)
 
 
-def extensions_left(files, fits):
-    """{mixture key: [work in core-seconds of each extension not run yet]} for the laws of the
-    campaign's method among ``fits`` (analysis/friction_law.extension_plan over the results
-    ``files``; an extension is run when its result is in the folder of its point)."""
-    keys = {(f["Dr"], f["Sr"]) for f in fits if f["kind"] == frictionmethods.CAMPAIGN}
-    plan = friction_law.extension_plan(files, keys, batch.result_name)
+def targets_left(folder, table=PAPER_TABLE):
+    """{mixture key: [work in core-seconds, at most, of each job not run yet]} of what brings
+    each law of ``table``'s sources in the results ``folder`` to the targets
+    (analysis/friction_law.target_plan; a job has run when its result is in the folder)."""
+    sources = [(p, h5schema.read_attrs(p)) for p in friction_law.table_sources(table, folder)
+               if results.complete(p)]
+    plan = friction_law.target_plan(sources, results.finished(folder), batch.result_name)
     return {key: [batch.job_cost(batch.job_params(batch.table_row(j.params)))[2] for j in jobs
-                  if not os.path.exists(os.path.join(os.path.dirname(j.params["init"]), j.out))]
+                  if not os.path.exists(os.path.join(folder, j.out))]
             for key, jobs in plan.items()}
 
 
@@ -554,7 +555,7 @@ def blocks(dirs, cell=CELL_RESULTS):
         (STUDY, "claims"): claims_table(steady, fits, runs),
         (STUDY, "friction-methods"): method_tables.methods_table(
             pts, fits, costs, method_tables.steadiness_of_ramps(runs, ramps)),
-        (STUDY, "laws"): method_tables.laws_table(pts, fits, costs, extensions_left(files, fits)),
+        (STUDY, "laws"): method_tables.laws_table(pts, fits, costs, targets_left(dirs[0])),
         (STUDY, "cost"): cost_table(runs + cell_runs, ramps),
         (STUDY, "extensions"): extensions_table(runs),
         (STUDY, "few-large"): halves_table(runs),

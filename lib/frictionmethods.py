@@ -16,10 +16,11 @@ where it does (:func:`law_slopes`):
   flowing but not steady by its cap is continued once over a longer span (:func:`continuation`).
 
 A law that misses ``TARGET`` can be brought to it, on purpose (``campaigns/friction
---to-targets``), by averaging each of its points longer: every point's flow is continued at
-its slope from its final state, averaged whole (:func:`extension`), for as long as the
-errors falling as 1/sqrt(averaging time) say (:func:`target_factor`); the extension is a
-point of its own, independent of the one it continues.
+--to-targets``): first by a point under its start slope (:func:`below`: the lever arm on
+phi), then, if it still misses, by averaging each of its points longer: every point's flow
+is continued at its slope from its final state, averaged whole (:func:`extension`), for as
+long as the errors falling as 1/sqrt(averaging time) say (:func:`target_factor`); the
+extension is a point of its own, independent of the one it continues.
 
 Pure functions: :func:`law_slopes`, :func:`plan` and :func:`extensions` list the jobs (what
 ``campaigns/friction`` runs), :func:`method_of` sorts a result into its method (analysis/friction_law.py fits each method's
@@ -35,8 +36,9 @@ import os
 from lib import params
 
 __all__ = ["THETA0", "THETA_TOP", "SLOPES", "RATE_SLOW", "RATE_FAST", "STEADY_STOP",
-           "CONTINUE_SPAN", "EXTEND_STEP", "EXTEND_SUFFIX", "EXTENDED", "CAMPAIGN", "TARGET", "STEADY",
-           "UNSTEADY", "LOST", "METHODS", "Job", "law_slopes", "continuation", "plan", "plan_folder",
+           "CONTINUE_SPAN", "BELOW", "EXTEND_STEP", "EXTEND_SUFFIX", "EXTENDED", "CAMPAIGN", "TARGET", "STEADY",
+           "UNSTEADY", "LOST", "METHODS", "Job", "law_slopes", "continuation", "law_run", "below",
+           "plan", "plan_folder",
            "target_factor", "extension", "extensions", "is_start_slope", "ramp_name",
            "method_of", "marginal_cost", "meets", "choose"]
 
@@ -53,6 +55,8 @@ STEADY_STOP = {"precision": 0.03, "tEnd": 1500.0}
 #: period of ~1000 t0, which the default 3 x 200 t0 span sees as a trend (docs/study.md,
 #: "unsteady"); the continuation averages at least one span (tAvg = 3 windows)
 CONTINUE_SPAN = 2.0
+#: deg, how far under its start slope a law short of TARGET gets a point first (:func:`below`)
+BELOW = 1.0
 #: t0, the step an extension's length is rounded up to (:func:`extension`)
 EXTEND_STEP = 50.0
 #: the ending of an extension's name (its ``description``): '<point>-extended'
@@ -141,6 +145,26 @@ def continuation(run, folder, run_name):
     return Job(run.method, "run", p, run_name(p), (run.out,))
 
 
+def law_run(source, source_params, theta, run_name):
+    """Method c's steady run at ``theta`` (deg) from the start result ``source`` (its
+    parameters ``source_params``: the grain-defining ones are repeated), to STEADY_STOP."""
+    grains = {k: source_params[k] for k in params.GRAIN_DEFINING if k in source_params}
+    p = dict(grains, theta=float(theta), init=source, **STEADY_STOP)
+    return Job("c", "run", p, run_name(p), (os.path.basename(source),))
+
+
+def below(source, source_params, run_name):
+    """The first step of a law short of TARGET (``campaigns/friction --to-targets``): a
+    :func:`law_run` BELOW degrees under its start slope, nearer the law's intercept phi at
+    I_D = 0. With the law's points at 17-21 deg (I_D from 0.04 to 0.23), phi is extrapolated
+    over most of that span; one point at 16 deg (I_D 0.02-0.06, where the mixture still
+    flows) divides the projected phi and b errors of every law short of TARGET by 1.5 to 4
+    (projection from the fitted laws, session 12), at the cost of one law run, where
+    :func:`extensions` would cost 1 to 10 runs' worth. Where the mixture stops there, the run
+    is lost and the extensions follow."""
+    return law_run(source, source_params, float(source_params["theta"]) - BELOW, run_name)
+
+
 def plan(source, source_params, run_name, methods="abc", outcome=lambda name: None):
     """The jobs of ``methods`` for the mixture whose steady THETA0 result is ``source`` (or,
     for a mixture that stops at THETA0, its steady result at the lowest slope where it flows,
@@ -166,7 +190,6 @@ def plan(source, source_params, run_name, methods="abc", outcome=lambda name: No
         raise ValueError(f"source {source} is at theta={start:g} deg: the methods start at "
                          f"{THETA0:g} deg, or at the lowest slope below {min(SLOPES):g} where the "
                          f"mixture flows")
-    grains = {k: source_params[k] for k in params.GRAIN_DEFINING if k in source_params}
     src_name = os.path.basename(source)
     folder = os.path.dirname(source)
 
@@ -177,8 +200,7 @@ def plan(source, source_params, run_name, methods="abc", outcome=lambda name: No
         unsteady; True if the slope is lost: its run is, or its continuation ended unsteady
         too), each outcome read once."""
         if theta not in slope:
-            p = dict(grains, theta=theta, init=source, **STEADY_STOP)
-            jobs = [Job("c", "run", p, run_name(p), (src_name,))]
+            jobs = [law_run(source, source_params, theta, run_name)]
             ended = outcome(jobs[0].out)
             if ended == UNSTEADY:
                 jobs.append(continuation(jobs[0], folder, run_name))

@@ -107,6 +107,18 @@ def test_a_continuation_is_a_valid_named_campaign_row():
     assert batch.table_row(cont.params)["description"] == cont.out[:-3]
 
 
+def test_the_run_below_is_a_law_run_one_degree_under_the_start():
+    from lib import batch
+    job = fm.below(SRC, ATTRS, batch.result_name)
+    assert job.params == dict(Dr=4.0, Sr=0.75, H=30.0, L=50.0, poly=0.2, seed=1, theta=16.0,
+                              init=SRC, **fm.STEADY_STOP)
+    assert job.needs == (os.path.basename(SRC),) and "-theta16-" in job.out
+    assert fm.below(SRC, dict(ATTRS, theta=18.0), batch.result_name).params["theta"] == 17.0
+    # the same rule as the plan's own slopes
+    assert fm.law_run(SRC, ATTRS, 19.0, batch.result_name) == fm.plan(
+        SRC, ATTRS, batch.result_name, "c")[1]
+
+
 def test_target_factor_is_the_larger_squared_ratio_to_the_targets():
     t = fm.TARGET
     assert fm.target_factor(t["phi_err"], t["b_err"]) == 1.0
@@ -321,12 +333,13 @@ def test_campaigns_friction_continues_a_law_run_still_flowing_at_its_cap(tmp_pat
     assert "-theta18-" not in res.stdout
 
 
-@pytest.mark.parametrize("tau_noise, extended", [(0.0, False), (0.3, True)])
-def test_campaigns_friction_to_targets_extends_the_points_of_a_law_that_misses_them(
-        tmp_path, tau_noise, extended):
-    """A law whose three runs have ended: with --to-targets each point gets its extension if
-    the fit misses the targets (mu* scattered by 30 % per block), none if it meets them; the
-    plan without the option, and with another method, is unchanged or refused."""
+@pytest.mark.parametrize("tau_noise, short", [(0.0, False), (0.3, True)])
+def test_campaigns_friction_to_targets_adds_a_slope_below_then_extends_every_point(
+        tmp_path, tau_noise, short):
+    """A law whose three runs have ended: with --to-targets, if its fit misses the targets
+    (mu* scattered by 30 % per block), a run 1 deg under its start slope first, then, once
+    that has ended, the extension of each point (the one below included); nothing for a law
+    that meets them. The plan without the option is unchanged, another method refused."""
     import dataclasses
     from lib import h5schema
     from tests.test_analysis import bagnold_run
@@ -337,22 +350,29 @@ def test_campaigns_friction_to_targets_extends_the_points_of_a_law_that_misses_t
         h5schema.write_run(path, dataclasses.replace(
             run, attrs=dict(run.attrs, graded=1, t_reached=600.0, t_avg_from=200.0)))
 
+    def planned(res, what):
+        return [ln.split()[2] for ln in res.stdout.splitlines()
+                if ln.startswith("  c run") and what in ln]
+
     write(src, 17.0, 0)
-    res = friction(src, "--dry-run")
-    names = [ln.split()[2] for ln in res.stdout.splitlines() if ln.startswith("  c run")]
-    assert len(names) == 2, res.stdout
+    names = planned(friction(src, "--dry-run"), "")
+    assert len(names) == 2
     for k, n in enumerate(names):
         write(tmp_path / n, 19.0 if "-theta19-" in n else 21.0, k + 1)
     assert "2 jobs: 2 complete, 0 to run" in friction(src, "--dry-run").stdout
     res = friction(src, "--to-targets", "--dry-run")
     assert res.returncode == 0, res.stderr
-    lines = [ln for ln in res.stdout.splitlines() if "-extended.h5" in ln]
-    if not extended:
-        assert not lines and "2 jobs: 2 complete, 0 to run" in res.stdout
+    if not short:
+        assert "2 jobs: 2 complete, 0 to run" in res.stdout and "0 jobs to the targets" in res.stdout
         return
-    assert "5 jobs: 2 complete, 3 to run" in res.stdout
-    assert "3 extensions to the targets: " in res.stdout and " core-min at " in res.stdout
-    for n in [src.name] + names:
-        assert f"  c run {n[:-3]}-extended.h5 (after {n})" in lines
+    low, = planned(res, "")
+    assert "-theta16-" in low and f"(after {src.name})" in res.stdout
+    assert "3 jobs: 2 complete, 1 to run" in res.stdout and "1 jobs to the targets: " in res.stdout
+    write(tmp_path / low, 16.0, 9)
+    res = friction(src, "--to-targets", "--dry-run")
+    ext = planned(res, "-extended.h5")
+    assert len(ext) == 4 and "7 jobs: 3 complete, 4 to run" in res.stdout
+    for n in [src.name, low] + names:
+        assert f"  c run {n[:-3]}-extended.h5 (after {n})" in res.stdout
     res = friction(src, "--to-targets", "--methods", "abc", "--dry-run")
     assert res.returncode == 2 and "--to-targets extends method c" in res.stderr

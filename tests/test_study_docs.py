@@ -191,9 +191,10 @@ def test_laws_table_says_which_law_misses_the_targets_and_the_work_that_would_me
     assert len(table) == 5                                   # the campaign's method only
     assert table[2] == ("| Dr 4 Sr 0.75 | 3 | 17, 19, 21 | 0.2700 ± 0.0040 | 0.90 ± 0.16 | 1.00 "
                         "| b no | 10 | 3, 60 |")
-    assert table[4] == ("1 of 1 laws miss the targets; the extensions of their points not run "
-                        "yet: 3 jobs, 1.0 core-hours at the unloaded rate (`campaigns/friction "
-                        "--table campaigns/paper.table --to-targets`).")
+    assert table[4] == ("1 of 1 laws miss the targets; the jobs that would bring them there not "
+                        "run yet: 3, at most 1.0 core-hours at the unloaded rate "
+                        "(`campaigns/friction --table campaigns/paper.table --to-targets`; a "
+                        "law's extensions are known once its run below has ended).")
     table = method_tables.laws_table(pts, fits, costs, {(4.0, 0.75): []}).splitlines()
     assert table[2].endswith("| b no | 10 | none (all run) |")
     fits[0].update(b_err=0.05)                               # a law that meets them
