@@ -39,7 +39,7 @@ FIELDS = ("kind", "Dr", "Sr", "n", "phi", "phi_err", "b", "b_err", "cov", "chi2"
 KINDS = tuple(frictionmethods.METHODS) + ("ramp",)
 STEADY = "c"                    #: the kind of a steady run's point
 LOST = frictionmethods.LOST     #: the cost kind of a chute run that gave no point
-EXTENDED = frictionmethods.EXTENDED     #: the cost kind of an extension (a point all the same)
+TO_TARGETS = frictionmethods.TO_TARGETS  #: the cost kind of a run below, an extension: points too
 #: legend names of the kinds
 KIND_NAMES = {"c": "steady", "a": "slow ramp", "b": "ramp pair", "ramp": "ramp"}
 
@@ -57,7 +57,8 @@ def load_points(paths, bad=None, costs=None):
     being the particle-steps it took at the unloaded rate of one core (lib.batch.job_cost,
     ramp_cost): a cost that does not depend on how loaded the machine was; chute runs that
     gave no point (failed, unsteady) under the kind LOST: they were paid for all the same;
-    extensions (lib.aggregate.is_extension) under EXTENDED, the law's work at any slope."""
+    the runs below a law's start and the extensions (lib.aggregate.is_run_below,
+    is_extension) under TO_TARGETS, the law's work at any slope."""
     pts, bad = [], ([] if bad is None else bad)
     for path in paths:
         try:
@@ -98,7 +99,8 @@ def load_points(paths, bad=None, costs=None):
             pts.append((mixture(a), STEADY, a["theta"], fs["I_D"], fs["I_D_err"],
                         fs["mu_star"], fs["mu_star_err"]))
         if costs is not None and np.isfinite(float(a.get("t_reached", np.nan))):
-            cost_kind = LOST if why else EXTENDED if aggregate.is_extension(a) else STEADY
+            cost_kind = (LOST if why else TO_TARGETS if aggregate.is_extension(a)
+                         or aggregate.is_run_below(a) else STEADY)
             costs.setdefault((mixture(a), cost_kind), []).append(
                 (float(a["theta"]), float(a.get("wall_time", np.nan)),
                  batch.job_cost(params.defaults(dict(a, tEnd=a["t_reached"])))[2]))

@@ -451,8 +451,9 @@ def cost_table(runs, ramps):
     for a in (run.attrs for _, run in runs):
         if a["L"] != PAPER_L:
             part = f"cell length: the mixtures with fewest large grains in L = {a['L']:g}"
-        elif aggregate.is_extension(a):
-            part = "friction laws: their points averaged longer (campaigns/friction --to-targets)"
+        elif aggregate.is_extension(a) or aggregate.is_run_below(a):
+            part = ("friction laws: to the targets, runs below the start and extensions "
+                    "(campaigns/friction --to-targets)")
         elif a.get("init") and not aggregate.is_continuation(a):
             part = "friction laws: method c steady runs from a 17° state"
         elif not a.get("init") and not aggregate.is_own_start(a):

@@ -13,7 +13,7 @@ import numpy as np
 from . import frictionmethods, summary
 
 __all__ = ["COLUMNS", "summarise", "write_csv", "read_csv", "why_unusable", "deposit_theta",
-           "continues_at_its_slope", "is_extension", "is_continuation", "is_own_start", "profile_rank"]
+           "continues_at_its_slope", "is_extension", "is_run_below", "is_continuation", "is_own_start", "profile_rank"]
 
 PARAM_COLUMNS = ("Dr", "Sr", "theta", "H", "L", "kn", "dtFrac", "e", "mu", "seed", "detectSteady")
 
@@ -72,6 +72,14 @@ def is_extension(attrs):
     continues a result at its slope (:func:`continues_at_its_slope`) and averages from its
     start (detectSteady=0). A point of a friction law of its own, never a profile run."""
     return continues_at_its_slope(attrs) and not int(attrs.get("detectSteady", 1))
+
+
+def is_run_below(attrs):
+    """True for a run started (``init=``) from a result at a steeper slope (recorded as
+    ``init_theta``): the run under a law's start slope (lib.frictionmethods.below). Law runs
+    go up from their start, continuations stay at their slope."""
+    return bool(attrs.get("init")) and float(attrs.get("init_theta", math.nan)) > float(
+        attrs["theta"]) + 1e-6
 
 
 def is_continuation(attrs):

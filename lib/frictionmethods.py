@@ -36,7 +36,7 @@ import os
 from lib import params
 
 __all__ = ["THETA0", "THETA_TOP", "SLOPES", "RATE_SLOW", "RATE_FAST", "STEADY_STOP",
-           "CONTINUE_SPAN", "BELOW", "EXTEND_STEP", "EXTEND_SUFFIX", "EXTENDED", "CAMPAIGN", "TARGET", "STEADY",
+           "CONTINUE_SPAN", "BELOW", "EXTEND_STEP", "EXTEND_SUFFIX", "TO_TARGETS", "CAMPAIGN", "TARGET", "STEADY",
            "UNSTEADY", "LOST", "METHODS", "Job", "law_slopes", "continuation", "law_run", "below",
            "plan", "plan_folder",
            "target_factor", "extension", "extensions", "is_start_slope", "ramp_name",
@@ -61,9 +61,10 @@ BELOW = 1.0
 EXTEND_STEP = 50.0
 #: the ending of an extension's name (its ``description``): '<point>-extended'
 EXTEND_SUFFIX = "-extended"
-#: the cost kind of extensions (analysis/friction_law.load_points, :func:`marginal_cost`):
-#: at THETA0 too they are the law's work, not the profile run's
-EXTENDED = "extended"
+#: the cost kind of the runs ``--to-targets`` adds, the run below a law's start and the
+#: extensions (analysis/friction_law.load_points, :func:`marginal_cost`): the law's work,
+#: below its start slope or at it too, not the profile run's
+TO_TARGETS = "to targets"
 
 #: the method the campaign measures every mixture's law with (campaigns/reproduce): the
 #: cheapest that met the targets on the comparison's scenes, docs/study.md "friction-law methods"
@@ -304,7 +305,8 @@ def marginal_cost(method, spent):
     no point, failed or unsteady). Method c: its runs other than those at the mixture's lowest
     slope (its profile run and replicas, which every method starts from), the lost ones
     included (Dr 8 Sr 3/4's failed 21 deg run is what found its range), and its extensions
-    (kind EXTENDED, at THETA0 too: :func:`extensions`); a and b: their ramps,
+    and the runs that bring it to TARGET (kind TO_TARGETS: :func:`below`, :func:`extensions`,
+    at or under the start slope too); a and b: their ramps,
     b also its down leg's start, the steady run at the mixture's top slope (the highest steady
     one; shared with c when both are measured).
     """
@@ -312,7 +314,7 @@ def marginal_cost(method, spent):
     start = min((e[0] for e in steady), default=THETA0)
     if method == "c":
         mine = [e for e in steady + list(spent.get(LOST, [])) if e[0] > start + 1e-6]
-        mine += list(spent.get(EXTENDED, []))
+        mine += list(spent.get(TO_TARGETS, []))
     else:
         mine = list(spent.get(method, []))
         if method == "b":

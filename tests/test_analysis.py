@@ -263,6 +263,11 @@ def test_an_extension_is_a_law_point_of_its_own_never_a_profile_run():
     assert not aggregate.is_extension(dict(ext, detectSteady=1))   # a continuation, detected
     assert not aggregate.is_extension(profile)
     assert aggregate.is_extension(dict(ext, theta=19.0, init_theta=19.0))   # of a law run
+    below = dict(ext, theta=16.0, detectSteady=1)               # a run under a law's start
+    assert aggregate.is_run_below(below) and not aggregate.is_run_below(ext)
+    assert not aggregate.is_run_below(dict(below, theta=19.0)) and not aggregate.is_run_below(
+        profile)
+    assert aggregate.profile_rank(below, 17.0) is None and not aggregate.is_continuation(below)
 
 
 def test_a_continuation_at_its_slope_is_a_profile_run_and_wins_over_an_unsteady_one():

@@ -204,8 +204,8 @@ def test_marginal_cost_leaves_out_the_common_start():
     spent[fm.LOST] = [(23.0, 100.0, 10.0)]
     assert fm.marginal_cost("c", spent) == (800.0, 80.0)
     assert fm.marginal_cost("b", spent) == (850.0, 85.0)
-    # extensions are the law's work, at the start slope too
-    spent[fm.EXTENDED] = [(17.0, 50.0, 5.0), (19.0, 60.0, 6.0)]
+    # the runs below and the extensions are the law's work, at or under the start slope too
+    spent[fm.TO_TARGETS] = [(17.0, 50.0, 5.0), (16.0, 60.0, 6.0)]
     assert fm.marginal_cost("c", spent) == (910.0, 91.0)
     assert fm.marginal_cost("b", spent) == (850.0, 85.0)
 

@@ -136,8 +136,8 @@ def test_a_continuation_takes_the_row_of_a_run_not_steady_and_a_longer_cell_is_c
           init_theta=19.0, deposit_theta=17.0, detectSteady=0, t_reached=400.0, wall_time=360.0)
     gen = study_docs.blocks([str(tmp_path / "p")], cell=str(tmp_path / "none"))
     cost = gen[(study_docs.STUDY, "cost")]
-    assert ("| friction laws: their points averaged longer (campaigns/friction --to-targets) | 1 "
-            "| 0.10 |") in cost
+    assert ("| friction laws: to the targets, runs below the start and extensions "
+            "(campaigns/friction --to-targets) | 1 | 0.10 |") in cost
     assert "| friction laws: method c steady runs from a 17° state | 2 | 0.33 |" in cost
     assert "(the parts *profiles* and *friction laws*: 5 results)" in cost
     ext = gen[(study_docs.STUDY, "extensions")].splitlines()
