@@ -146,15 +146,25 @@ def write_table(path, rows):
     os.replace(tmp, path)
 
 
+def same_result_path(a, b):
+    """True if two paths name the same result wherever its repository lies: equal, or the same
+    file in a folder of the same name. A result records its ``init`` as an absolute path, so a
+    fresh clone elsewhere names the same committed start state by another one."""
+    a, b = os.path.normpath(a) if a else "", os.path.normpath(b) if b else ""
+    return a == b or (bool(a) and bool(b) and a.split(os.sep)[-2:] == b.split(os.sep)[-2:])
+
+
 def differing_params(attrs, p):
     """{name: (in the result, wanted)} of the result-changing parameters in which a result's
     root attributes ``attrs`` differ from parameters ``p``; a parameter the result lacks (added
-    after it was made) counts at its default."""
+    after it was made) counts at its default; paths compare by :func:`same_result_path`."""
     saved = params.defaults({s.name: attrs[s.name] for s in params.SPEC if s.name in attrs})
     ignored = set(params.BOOKKEEPING)
     if not saved["detectSteady"] and not p["detectSteady"]:
         ignored |= set(params.DETECTION)          # unused without steady detection
-    return {k: (saved[k], p[k]) for k in p if k not in ignored and saved[k] != p[k]}
+    paths = {s.name for s in params.SPEC if s.unit == "path"}
+    return {k: (saved[k], p[k]) for k in p if k not in ignored and saved[k] != p[k]
+            and not (k in paths and same_result_path(saved[k], p[k]))}
 
 
 def job_cost(p, rate=RATE):

@@ -96,6 +96,21 @@ def test_differing_params_sees_changed_defaults():
     assert batch.differing_params(dict(fixed, steadyWindow=50.0, steadyTol=0.02), fixed) == {}
 
 
+def test_a_start_state_committed_elsewhere_is_the_same_start():
+    """A result records init= absolute: in a fresh clone at /tmp/clone the committed row that
+    continues campaigns/results/paper/a.h5 is complete, not 'with other parameters'."""
+    from lib import params
+    here = "/tmp/clone/campaigns/results/paper/a.h5"
+    p = params.validate(params.defaults({"init": here, "tEnd": 1000}))
+    made = dict(p, init="/work/main/campaigns/results/paper/a.h5")
+    assert batch.differing_params(made, p) == {}
+    assert batch.differing_params(dict(p, init="/work/main/runs/scratch/a.h5"), p) == {
+        "init": ("/work/main/runs/scratch/a.h5", here)}          # another folder: another start
+    assert batch.differing_params(dict(p, init=""), p) == {"init": ("", here)}
+    assert batch.same_result_path("a/b/c.h5", "x/b/c.h5") and batch.same_result_path("", "")
+    assert not batch.same_result_path("a/b/c.h5", "") and not batch.same_result_path("b/c.h5", "c.h5")
+
+
 def test_a_description_names_the_result(tmp_path):
     t = tmp_path / "named.table"
     t.write_text("description theta\nmy-run 20\nbad/name 21\n")
