@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["block_slices", "block_error", "correlation_time", "block_error_factor", "error_factor",
+__all__ = ["block_slices", "block_means", "block_error", "correlation_time", "block_error_factor", "error_factor",
            "serial_factor"]
 
 
@@ -25,6 +25,14 @@ def block_slices(n_samples, n_blocks):
         raise ValueError(f"need n_samples={n_samples} >= n_blocks={n_blocks} >= 2")
     bounds = np.linspace(0, n_samples, n_blocks + 1).round().astype(int)
     return [slice(a, b) for a, b in zip(bounds[:-1], bounds[1:])]
+
+
+def block_means(x, n_blocks):
+    """Means of ``x`` (n,) over the :func:`block_slices` of its n samples: (n_blocks,), in one
+    pass (np.add.reduceat; the blocking curve takes thousands of blocks per record)."""
+    x = np.asarray(x, float)
+    starts = np.array([s.start for s in block_slices(len(x), n_blocks)])
+    return np.add.reduceat(x, starts) / np.diff(np.append(starts, len(x)))
 
 
 def block_error(block_values):
@@ -61,7 +69,7 @@ def correlation_time(x, dt):
         return float("nan")
     big_t = n * dt
     counts = np.unique(np.geomspace(4, n // 4, 24).astype(int))
-    s2 = np.array([np.var([x[s].mean() for s in block_slices(n, k)], ddof=1) for k in counts])
+    s2 = np.array([np.var(block_means(x, k), ddof=1) for k in counts])
     keep = s2 > 0
     counts, s2 = counts[keep], s2[keep]
 
