@@ -268,3 +268,11 @@ def test_serial_factor_is_one_for_white_noise_and_the_ar1_factor_otherwise():
         x[k] = 0.5 * x[k - 1] + rng.normal()
     assert serial_factor(x) == pytest.approx(np.sqrt(3.0), rel=0.05)
     assert serial_factor([1.0, 2.0, 3.0]) == 1.0     # too few points to tell
+
+
+def test_block_means_are_the_means_over_block_slices():
+    from lib import stats
+    x = np.random.default_rng(3).normal(size=1001)
+    for k in (2, 7, 250):
+        want = [x[s].mean() for s in stats.block_slices(len(x), k)]
+        np.testing.assert_allclose(stats.block_means(x, k), want, rtol=0, atol=1e-14)
