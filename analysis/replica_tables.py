@@ -63,7 +63,7 @@ def _blocking_growth(run, s, counts=(20, 4)):
     w = np.asarray(run.timeseries["vx_mean"])[(t >= s["t_from"] - 1e-9) & (t <= s["t_to"] + 1e-9)]
     if len(w) < 2 * counts[0]:
         return math.nan
-    err = [stats.block_error([w[b].mean() for b in stats.block_slices(len(w), n)]) for n in counts]
+    err = [stats.block_error(stats.block_means(w, n)) for n in counts]
     return float(err[1] / err[0])
 
 

@@ -34,7 +34,7 @@ def record_mean(t, x, skip, block):
         raise ValueError(f"only {len(t)} samples after t = {skip}")
     dt = float(np.median(np.diff(t)))
     n_blocks = max(2, int((t[-1] - t[0] + dt) // block))
-    means = np.array([x[s].mean() for s in stats.block_slices(len(x), n_blocks)])
+    means = stats.block_means(x, n_blocks)
     tau, factor = stats.error_factor(x, dt, n_blocks)
     return float(x.mean()), float(stats.block_error(means)) * factor, tau, means
 

@@ -48,9 +48,7 @@ def span_trend(t, x, t0, t1):
     tt, xx = t[sel], np.asarray(x, float)[sel]
     if len(xx) < 2 * N_BLOCKS:
         return np.nan, np.nan, np.nan
-    sl = stats.block_slices(len(xx), N_BLOCKS)
-    tb = np.array([tt[s].mean() for s in sl])
-    xb = np.array([xx[s].mean() for s in sl])
+    tb, xb = stats.block_means(tt, N_BLOCKS), stats.block_means(xx, N_BLOCKS)
     a = np.vstack([tb - tb.mean(), np.ones_like(tb)]).T
     (slope, mean), res, *_ = np.linalg.lstsq(a, xb, rcond=None)
     s2 = np.sum(np.diff(xb) ** 2) / (2 * (N_BLOCKS - 1))      # noise, blind to smooth trends
@@ -120,8 +118,7 @@ def steadiness(t, x, t_from, n_blocks, rel_tol=0.02):
         return "unknown", float("nan")
     a, b = np.array_split(w, 2)
     diff = b.mean() - a.mean()
-    err = np.hypot(*[stats.block_error([h[s].mean() for s in stats.block_slices(len(h), nb)])
-                     for h in (a, b)])
+    err = np.hypot(*[stats.block_error(stats.block_means(h, nb)) for h in (a, b)])
     scale = abs(w.mean())
     rel = abs(diff) / scale if scale > 0 else float("inf")
     ok = abs(diff) <= 3 * err or rel <= rel_tol

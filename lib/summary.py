@@ -47,8 +47,7 @@ def _series_mean(t, x, t_from, t_to, n_blocks, factor):
     w = w[np.isfinite(w)]
     if len(w) < 2 * n_blocks:
         return math.nan, math.nan
-    blocks = [w[s].mean() for s in stats.block_slices(len(w), n_blocks)]
-    return float(w.mean()), factor * float(stats.block_error(blocks))
+    return float(w.mean()), factor * float(stats.block_error(stats.block_means(w, n_blocks)))
 
 
 def _bin_values(profiles, k):
