@@ -148,9 +148,11 @@ def table_sources(table, directory):
     return out
 
 
-def _law_fit(points):
-    """Method c's fit (a fit_groups row) of ``points`` [(path, attrs)], None if unfittable."""
-    rows = [r for r in fit_groups(load_points([p for p, _ in points])) if r["kind"] == STEADY]
+def _law_fit(points, point_of):
+    """Method c's fit (a fit_groups row) of ``points`` [(path, attrs)], whose load_points
+    entries are ``point_of[path]``; None if unfittable."""
+    rows = [r for r in fit_groups([q for p, _ in points for q in point_of[p]])
+            if r["kind"] == STEADY]
     return rows[0] if rows else None
 
 
@@ -174,7 +176,8 @@ def target_plan(sources, paths, run_name):
     plan = {}
     for src, src_attrs in sources:
         key = mixture(src_attrs)
-        law = _law_fit(points.get(key, []))
+        point_of = {p: load_points([p]) for p, _ in points.get(key, [])}   # each read once
+        law = _law_fit(points.get(key, []), point_of)
         if law is None:
             continue
         if frictionmethods.target_factor(law["phi_err"], law["b_err"]) <= 1.0:
@@ -186,7 +189,7 @@ def target_plan(sources, paths, run_name):
             plan[key] = [low]
             continue
         own = [(p, a) for p, a in points[key] if not aggregate.is_extension(a)]
-        law = _law_fit(own)
+        law = _law_fit(own, point_of)
         plan[key] = [low] + frictionmethods.extensions(own, law["phi_err"], law["b_err"],
                                                        run_name)
     return plan
