@@ -22,7 +22,7 @@ is continued at its slope from its final state, averaged whole (:func:`extension
 long as the errors falling as 1/sqrt(averaging time) say (:func:`target_factor`); the
 extension is a point of its own, independent of the one it continues.
 
-Pure functions: :func:`law_slopes`, :func:`plan` and :func:`extensions` list the jobs (what
+Pure functions: :func:`law_slopes`, :func:`plan`, :func:`below` and :func:`extensions` list the jobs (what
 ``campaigns/friction`` runs), :func:`method_of` sorts a result into its method (analysis/friction_law.py fits each method's
 points), :func:`marginal_cost` and :func:`choose` pick the campaign's method.
 Units: slopes deg, rates deg/t0.
@@ -159,10 +159,12 @@ def below(source, source_params, run_name):
     :func:`law_run` BELOW degrees under its start slope, nearer the law's intercept phi at
     I_D = 0. With the law's points at 17-21 deg (I_D from 0.04 to 0.23), phi is extrapolated
     over most of that span; one point at 16 deg (I_D 0.02-0.06, where the mixture still
-    flows) divides the projected phi and b errors of every law short of TARGET by 1.5 to 4
-    (projection from the fitted laws, session 12), at the cost of one law run, where
-    :func:`extensions` would cost 1 to 10 runs' worth. Where the mixture stops there, the run
-    is lost and the extensions follow."""
+    flows) was projected to divide the phi and b errors of every short law by 1.5 to 4, at
+    the cost of one law run where :func:`extensions` would cost 1 to 10 runs' worth. Measured
+    (session 12): it brought three of five short laws in (Dr 2 Sr 3/4 at 17 deg, Dr 8 Sr 1/2
+    and 1/4); Dr 6 Sr 1/2 and Dr 8 Sr 3/4 gave noisier points than projected (slow,
+    fluctuating flows near their stop) and went on to extensions. Where the mixture stops
+    there, the run is lost and the extensions follow."""
     return law_run(source, source_params, float(source_params["theta"]) - BELOW, run_name)
 
 
@@ -304,9 +306,9 @@ def marginal_cost(method, spent):
     the unloaded rate, independent of the machine's load; kind LOST: the chute runs that gave
     no point, failed or unsteady). Method c: its runs other than those at the mixture's lowest
     slope (its profile run and replicas, which every method starts from), the lost ones
-    included (Dr 8 Sr 3/4's failed 21 deg run is what found its range), and its extensions
-    and the runs that bring it to TARGET (kind TO_TARGETS: :func:`below`, :func:`extensions`,
-    at or under the start slope too); a and b: their ramps,
+    included (Dr 8 Sr 3/4's failed 21 deg run is what found its range), and the runs that
+    bring it to TARGET (kind TO_TARGETS: :func:`below`, :func:`extensions`, at or under the
+    start slope too); a and b: their ramps,
     b also its down leg's start, the steady run at the mixture's top slope (the highest steady
     one; shared with c when both are measured).
     """
