@@ -139,6 +139,8 @@ SPEC: tuple[Param, ...] = (
     Param("timing", 0, "1", None, None, "1: time every engine (O.timingEnabled) and print the table",
           kind=bool),
     Param("overwrite", 0, "1", None, None, "1: replace an existing result file", kind=bool),
+    Param("saveScene", 0, "1", None, None, "1: also keep the final YADE scene <out stem>.final.yade.gz "
+          "(yade_scripts/inspect_scene.py); init= and ramps start from the result's /final", kind=bool),
 )
 
 #: Parameters of a theta-ramp run (yade_scripts/ramp.py), which continues a chute run's final
@@ -280,7 +282,7 @@ def markdown_table(spec=SPEC) -> str:
 
 
 #: parameters that do not change a run's result, left out of its default file name
-BOOKKEEPING = ("out", "resume", "overwrite", "ckptEvery", "progressEvery", "timing")
+BOOKKEEPING = ("out", "resume", "overwrite", "ckptEvery", "progressEvery", "timing", "saveScene")
 _ALWAYS = ("Dr", "Sr", "theta", "H", "seed")
 
 

@@ -72,7 +72,7 @@ def test_failed_final_write_keeps_the_run_and_resume_writes_it_in_a_moved_folder
     run = h5schema.read_run(moved)
     assert run.attrs["status"] == "complete" and run.attrs["t_reached"] == pytest.approx(4.0, abs=1e-3)
     assert run.final is not None and run.summary["n_samples"] >= 20
-    assert sorted(os.listdir(tmp_path / "b")) == ["r.final.yade.gz", "r.h5"]
+    assert sorted(os.listdir(tmp_path / "b")) == ["r.h5"]                 # no scene (saveScene=0)
 
 
 def interrupted(tmp_path, name, extra=()):

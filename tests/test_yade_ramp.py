@@ -14,7 +14,8 @@ pytestmark = pytest.mark.yade
 def source(tmp_path_factory):
     out = tmp_path_factory.mktemp("ramp") / "src.h5"
     res = run_yade("yade_scripts/chute.py", "Sr=0", "H=8", "L=20", "theta=21", "kn=1e4",
-                   "detectSteady=0", "tEnd=30", "tAvg=10", "seed=6", f"out={out}")
+                   "detectSteady=0", "tEnd=30", "tAvg=10", "seed=6", f"out={out}",
+                   "saveScene=1")                  # the schema-1 case starts from it
     assert res.returncode == 0, res.stderr[-2000:]
     return out
 

@@ -58,7 +58,8 @@ STATIC = dict(Sr=0, theta=5, H=12, L=20, kn=2e4, detectSteady=0, tEnd=40, tAvg=1
 @pytest.fixture(scope="module")
 def static_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("static") / "static.h5"
-    res = run_yade("yade_scripts/chute.py", *[f"{k}={v}" for k, v in STATIC.items()], f"out={out}")
+    res = run_yade("yade_scripts/chute.py", *[f"{k}={v}" for k, v in STATIC.items()], f"out={out}",
+                   "saveScene=1")                  # inspect_scene.py reads it
     assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
     return out, res
 

@@ -214,8 +214,8 @@ def main(argv):
 
 
 def finish(chute, ckpts, out, status, already_saved):
-    """Checkpoint the finished run, write its result, then its final scene; remove the
-    checkpoint once the result is written. Returns the exit code."""
+    """Checkpoint the finished run, write its result (and its final scene if saveScene=1);
+    remove the checkpoint once the result is written. Returns the exit code."""
     not_saved = None
     if not already_saved:
         try:
@@ -228,7 +228,7 @@ def finish(chute, ckpts, out, status, already_saved):
     except runfiles.WriteFailure as err:
         print(f"chute.py: {err}; {ckpts.what_is_kept(not_saved)}", file=sys.stderr, flush=True)
         return EXIT_UNWRITTEN
-    if chute.failure is None:
+    if chute.failure is None and chute.p["saveScene"]:
         try:
             state.save_scene(h5schema.final_scene(out))
         except Exception as err:                   # the result holds the final state (/final)
