@@ -354,6 +354,50 @@ def extensions_table(runs):
     return "\n".join(lines)
 
 
+def relaxation_table(runs):
+    """Markdown: does a law run's average hold the end of its relaxation? Every steady law run
+    that the detector started from a steady neighbour (up from a gentler slope,
+    lib.aggregate.is_run_up, or down from a steeper one, is_run_below; not extensions, which
+    average whole), its first averaging block's <I_D> against the mean of its other blocks
+    (lib.rheology.block_points), and what that block moves the point's mean by (the first
+    block's share, 1 / nBlocks, of that difference), pooled over the runs as mean ± standard
+    error, beside the points' median relative error (lib.summary.of, what the fit takes).
+    A run written before ``init_theta`` was recorded takes the slope of its start result."""
+    by_name = {os.path.basename(p): r for p, r in runs}
+    groups = {"up from a gentler slope": [], "down from a steeper slope": []}
+    for path, run in runs:
+        a = run.attrs
+        start = by_name.get(os.path.basename(str(a.get("init", ""))))
+        if "init_theta" not in a and start is not None:
+            a = dict(a, init_theta=start.attrs["theta"])
+        if (aggregate.why_unusable(a, run.profiles is not None) or aggregate.is_extension(a)
+                or not int(a.get("detectSteady", 1))):
+            continue
+        group = ("up from a gentler slope" if aggregate.is_run_up(a) else
+                 "down from a steeper slope" if aggregate.is_run_below(a) else None)
+        per = rheology.block_points(run.profiles, a["Dr"]) if group else None
+        if per is None or len(per["I_D"]) < 4:
+            continue
+        i_d = per["I_D"]
+        first = i_d[0] / np.mean(i_d[1:]) - 1
+        s = summary.of(run)
+        groups[group].append((first, first / len(i_d), s["I_D_err"] / s["I_D"],
+                              a["t_steady"], (a["t_reached"] - a["t_avg_from"]) / len(i_d)))
+    lines = ["| law runs | runs | steady from (t0 after the start, median) | block (t0, median) "
+             "| first block's ⟨I_𝒟⟩ against the others (%) | the point's mean moved by it (%) "
+             "| points' error (%, median) | the move in points' errors |", "|" + "---|" * 8]
+    for name, rows in groups.items():
+        if not rows:
+            continue
+        g = np.array(rows, float)
+        m, se = g.mean(axis=0), (g.std(axis=0, ddof=1) / np.sqrt(len(g)) if len(g) > 1
+                                 else np.full(g.shape[1], np.nan))
+        lines.append(f"| {name} | {len(g)} | {np.median(g[:, 3]):.0f} | {np.median(g[:, 4]):.0f} "
+                     f"| {pm(100 * m[0], 100 * se[0])} | {pm(100 * m[1], 100 * se[1])} "
+                     f"| {100 * np.median(g[:, 2]):.1f} | {m[1] / np.median(g[:, 2]):+.2f} |")
+    return "\n".join(lines) if len(lines) > 2 else "No law run from a steady neighbour yet."
+
+
 UNSTEADY_WINDOW = 200.0     #: t0, the windows of unsteady_table (the detector's default window)
 
 
@@ -559,6 +603,7 @@ def blocks(dirs, cell=CELL_RESULTS):
         (STUDY, "laws"): method_tables.laws_table(pts, fits, costs, targets_left(dirs[0])),
         (STUDY, "cost"): cost_table(runs + cell_runs, ramps),
         (STUDY, "extensions"): extensions_table(runs),
+        (STUDY, "relaxation"): relaxation_table(runs),
         (STUDY, "few-large"): halves_table(runs),
         (STUDY, "cell"): cell_table(cell_runs, steady),
         (STUDY, "unsteady"): unsteady_table(runs + cell_runs),

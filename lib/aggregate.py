@@ -13,7 +13,7 @@ import numpy as np
 from . import frictionmethods, summary
 
 __all__ = ["COLUMNS", "summarise", "write_csv", "read_csv", "why_unusable", "deposit_theta",
-           "continues_at_its_slope", "is_extension", "is_run_below", "is_continuation", "is_own_start", "profile_rank"]
+           "continues_at_its_slope", "is_extension", "is_run_below", "is_run_up", "is_continuation", "is_own_start", "profile_rank"]
 
 PARAM_COLUMNS = ("Dr", "Sr", "theta", "H", "L", "kn", "dtFrac", "e", "mu", "seed", "detectSteady")
 
@@ -80,6 +80,14 @@ def is_run_below(attrs):
     go up from their start, continuations stay at their slope."""
     return bool(attrs.get("init")) and float(attrs.get("init_theta", math.nan)) > float(
         attrs["theta"]) + 1e-6
+
+
+def is_run_up(attrs):
+    """True for a run started (``init=``) from a result at a gentler slope (``init_theta``): a
+    law run above its start (lib.frictionmethods.law_run), the counterpart of
+    :func:`is_run_below`."""
+    return bool(attrs.get("init")) and float(attrs.get("init_theta", math.nan)) < float(
+        attrs["theta"]) - 1e-6
 
 
 def is_continuation(attrs):

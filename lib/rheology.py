@@ -19,6 +19,7 @@ from . import stats
 
 __all__ = ["mean_diameter", "weight_above", "flow_height", "shear_rate", "pressure_shear",
            "inertial_number", "local_rheology", "FlowPoint", "central_part", "flow_point",
+           "block_points",
            "Collapse", "mono_inertial_at", "ratios_to_mono", "collapse", "Balance",
            "momentum_balance"]
 
@@ -152,32 +153,46 @@ def central_part(profiles, margin=5.0):
     return h, nu_bulk, central
 
 
+def _central_means(y, central, dr, nu, nu_s, nu_l, vx, sigma):
+    """{I_D, mu, I, D, nu}: means over the ``central`` bins where I_D(y) is defined (NaN if none)."""
+    loc = local_rheology(y, nu_s, nu_l, vx, sigma, dr)
+    c = central & np.isfinite(loc["I_D"])
+    if not c.any():
+        return dict(I_D=np.nan, mu=np.nan, I=np.nan, D=np.nan, nu=np.nan)
+    return dict(I_D=np.mean(loc["I_D"][c]), mu=np.mean(loc["mu"][c]), I=np.mean(loc["I"][c]),
+                D=np.mean(loc["D"][c]), nu=np.mean(nu[c]))
+
+
+def block_points(profiles, dr, margin=5.0):
+    """The flow's summary block by block: {name: (n_blocks,) array} for I_D, mu, I, D and nu,
+    each the mean over :func:`central_part` (of the whole window, so that every block averages
+    the same bins) of one averaging block's profiles (``profiles.blocks``); None without
+    blocks. Their spread is what :func:`flow_point`'s errors come from; their order is time's
+    (a trend inside the window, such as a relaxation not quite over, shows in them)."""
+    b = profiles.blocks
+    if b is None or len(b["nu"]) == 0:
+        return None
+    _, _, central = central_part(profiles, margin)
+    names = ("nu", "nu_s", "nu_l", "vx", "sigma")
+    per = [_central_means(profiles.y, central, dr, *(b[k][i] for k in names))
+           for i in range(len(b["nu"]))]
+    return {k: np.array([q[k] for q in per], float) for k in per[0]}
+
+
 def flow_point(profiles, dr, margin=5.0) -> FlowPoint:
     """Summarise a ``Profiles`` (see the module docstring); ``margin`` in d_s (paper: 5).
 
-    Errors are block errors times ``profiles.err_factor`` (lib.profiles.widen_errors: blocks
-    shorter than the flow's correlation time understate them). The central part is
-    :func:`central_part`'s.
+    Errors are block errors of :func:`block_points` times ``profiles.err_factor``
+    (lib.profiles.widen_errors: blocks shorter than the flow's correlation time understate
+    them). The central part is :func:`central_part`'s.
     """
     h, nu_bulk, central = central_part(profiles, margin)
-    y = profiles.y
-
-    def summary(nu, nu_s, nu_l, vx, sigma):
-        loc = local_rheology(y, nu_s, nu_l, vx, sigma, dr)
-        c = central & np.isfinite(loc["I_D"])
-        if not c.any():
-            return dict(I_D=np.nan, mu=np.nan, I=np.nan, D=np.nan, nu=np.nan)
-        return dict(I_D=np.mean(loc["I_D"][c]), mu=np.mean(loc["mu"][c]), I=np.mean(loc["I"][c]),
-                    D=np.mean(loc["D"][c]), nu=np.mean(nu[c]))
-
-    tot = summary(profiles.nu, profiles.nu_s, profiles.nu_l, profiles.vx, profiles.sigma)
+    tot = _central_means(profiles.y, central, dr, profiles.nu, profiles.nu_s, profiles.nu_l,
+                         profiles.vx, profiles.sigma)
     err = {k: np.nan for k in tot}
-    b = profiles.blocks
-    if b is not None and len(b["nu"]) >= 2:
-        per = [summary(*(b[k][i] for k in ("nu", "nu_s", "nu_l", "vx", "sigma")))
-               for i in range(len(b["nu"]))]
-        err = {k: float(stats.block_error([q[k] for q in per])) * profiles.err_factor
-               for k in tot}
+    per = block_points(profiles, dr, margin)
+    if per is not None and len(per["nu"]) >= 2:
+        err = {k: float(stats.block_error(v)) * profiles.err_factor for k, v in per.items()}
     return FlowPoint(H=h, nu_bulk=nu_bulk, I_D=float(tot["I_D"]), I_D_err=err["I_D"],
                      mu=float(tot["mu"]), mu_err=err["mu"], I=float(tot["I"]), I_err=err["I"],
                      D=float(tot["D"]), D_err=err["D"], nu_bulk_err=err["nu"],

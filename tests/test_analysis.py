@@ -265,6 +265,9 @@ def test_an_extension_is_a_law_point_of_its_own_never_a_profile_run():
     assert aggregate.is_extension(dict(ext, theta=19.0, init_theta=19.0))   # of a law run
     below = dict(ext, theta=16.0, detectSteady=1)               # a run under a law's start
     assert aggregate.is_run_below(below) and not aggregate.is_run_below(ext)
+    up = dict(below, theta=19.0)                                # a law run above its start
+    assert aggregate.is_run_up(up) and not aggregate.is_run_up(below)
+    assert not aggregate.is_run_up(ext) and not aggregate.is_run_up(profile)
     assert not aggregate.is_run_below(dict(below, theta=19.0)) and not aggregate.is_run_below(
         profile)
     assert aggregate.profile_rank(below, 17.0) is None and not aggregate.is_continuation(below)

@@ -1,3 +1,5 @@
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -114,6 +116,16 @@ def test_flow_point_of_a_synthetic_bagnold_layer():
     assert fp.D == 1.0
     assert 0 < fp.I_D_err < 0.01 * i_true            # 1 % velocity noise between blocks
     assert fp.n_central == 20                         # centres 5.5 ... 24.5
+    # block by block, in time's order: the blocks' spread is the error, a slower block shows
+    per = rheology.block_points(pr, dr=3.0)
+    assert set(per) == {"I_D", "mu", "I", "D", "nu"} and per["I_D"].shape == (8,)
+    assert fp.I_D_err == pytest.approx(stats.block_error(per["I_D"]) * pr.err_factor)
+    pr.blocks["vx"][0] *= 0.9
+    slow = rheology.block_points(pr, dr=3.0)["I_D"]
+    assert slow[0] == pytest.approx(0.9 * per["I_D"][0]) and np.all(slow[1:] == per["I_D"][1:])
+    no_blocks = dataclasses.replace(pr, blocks=None)
+    assert rheology.block_points(no_blocks, 3.0) is None
+    assert np.isnan(rheology.flow_point(no_blocks, 3.0).I_D_err)
 
 
 def test_friction_fit_recovers_parameters_within_errors():
