@@ -118,7 +118,7 @@ def test_a_result_carries_its_final_state_and_init_needs_no_scene_file(tmp_path)
     src = tmp_path / "src.h5"
     base = ["Sr=0.25", "Dr=2", "H=8", "L=20", "theta=22", "kn=2e4", "detectSteady=0",
             "tEnd=6", "tAvg=3", "sampleEvery=0.1", "seed=4"]
-    res = run_yade("yade_scripts/chute.py", *base, f"out={src}")
+    res = run_yade("yade_scripts/chute.py", *base, f"out={src}", "saveScene=1")
     assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
     final = h5schema.read_run(src).final
     assert final is not None and final.grains.large.any() and len(final.bed.d) > 10
