@@ -1,4 +1,4 @@
-"""Print a JSON summary of a saved chute scene (a checkpoint or a run's .final.yade.gz).
+"""Print a JSON summary of a saved chute scene (a checkpoint, or the .final.yade.gz a run keeps with saveScene=1).
 
     yade -n -x yade_scripts/inspect_scene.py runs/chute-....final.yade.gz
 
