@@ -161,9 +161,9 @@ def below(source, source_params, run_name):
     over most of that span; one point at 16 deg (I_D 0.02-0.06, where the mixture still
     flows) was projected to divide the phi and b errors of every short law by 1.5 to 4, at
     the cost of one law run where :func:`extensions` would cost 1 to 10 runs' worth. Measured
-    (session 12): it brought three of five short laws in (Dr 2 Sr 3/4 at 17 deg, Dr 8 Sr 1/2
-    and 1/4); Dr 6 Sr 1/2 and Dr 8 Sr 3/4 gave noisier points than projected (slow,
-    fluctuating flows near their stop) and went on to extensions. Where the mixture stops
+    (sessions 12-13): it brought six of the eight short laws in (Dr 2 Sr 3/4 at 17 deg, Dr 8
+    Sr 1/2 and 1/4, Dr 2, 4 and 6 Sr 1/4); Dr 6 Sr 1/2 and Dr 8 Sr 3/4 gave noisier points
+    than projected (slow, fluctuating flows near their stop) and went on to extensions. Where the mixture stops
     there, the run is lost and the extensions follow."""
     return law_run(source, source_params, float(source_params["theta"]) - BELOW, run_name)
 
