@@ -21,6 +21,7 @@ steady points, need >= 2 distinct slopes/I", exit status 1.
 """
 import argparse
 import csv
+import itertools
 import os
 import sys
 
@@ -159,19 +160,27 @@ def _law_fit(points, point_of):
 def target_plan(sources, paths, run_name):
     """{mixture key: [lib.frictionmethods.Job]}: what brings the method-c law of each source
     to the targets (``campaigns/friction --to-targets``). Nothing for a law that meets them
-    with all its points (extensions included: the plan ends as soon as it does); else first
-    the run under its start slope (lib.frictionmethods.below), and once that has ended,
-    steady or not, the extensions (lib.frictionmethods.extensions) of every point other than
-    extensions, their factor from the fit of those points (the one below included), so the
-    plan does not move as they come in. No key for a law that cannot be fitted.
+    with all its points (extensions included: the plan ends as soon as it does); else, in
+    rounds k = 1, 2, ..., each waiting for the one before to end: the run k degrees (k
+    BELOW) under its start slope from its start state (lib.frictionmethods.below), and once
+    that has ended, steady or not, the extensions (lib.frictionmethods.extensions) of every
+    point not extended yet (extensions aside), their factor from the fit of the points other
+    than extensions (the runs below included), so the plan does not move as they come in.
+    The next round only if the law is still short once all that has ended and its run below
+    was a steady flow (where it stops, nothing lower does better). No key for a law that
+    cannot be fitted.
 
     ``sources`` are the laws' start results [(path, attrs)] as campaigns/friction takes them;
     ``paths`` the results of their folder; ``run_name`` the campaign's naming rule
     (lib.batch.result_name)."""
-    points = {}
+    points, extended = {}, set()
     for path in paths:
         kind, _, attrs = results.state(path)
-        if kind == "run" and not aggregate.why_unusable(attrs):
+        if kind != "run":
+            continue
+        if aggregate.is_extension(attrs):          # steady or not: that point had its turn
+            extended.add(os.path.basename(str(attrs.get("init", ""))))
+        if not aggregate.why_unusable(attrs):
             points.setdefault(mixture(attrs), []).append((path, attrs))
     plan = {}
     for src, src_attrs in sources:
@@ -180,19 +189,31 @@ def target_plan(sources, paths, run_name):
         law = _law_fit(points.get(key, []), point_of)
         if law is None:
             continue
+        plan[key] = []
         if frictionmethods.target_factor(law["phi_err"], law["b_err"]) <= 1.0:
-            plan[key] = []
             continue
-        low = frictionmethods.below(src, src_attrs, run_name)
-        low_result = os.path.join(os.path.dirname(src), low.out)
-        if not (results.ran_to_end(low_result) or results.failed_before(low_result)):
-            plan[key] = [low]
-            continue
-        own = [(p, a) for p, a in points[key] if not aggregate.is_extension(a)]
-        law = _law_fit(own, point_of)
-        plan[key] = [low] + frictionmethods.extensions(own, law["phi_err"], law["b_err"],
-                                                       run_name)
+        folder = os.path.dirname(src)
+        for steps in itertools.count(1):
+            low = frictionmethods.below(src, src_attrs, run_name, steps)
+            plan[key].append(low)
+            low_result = os.path.join(folder, low.out)
+            if not _ended(low_result):
+                break
+            own = [(p, a) for p, a in points[key] if not aggregate.is_extension(a)]
+            law = _law_fit(own, point_of)
+            ext = frictionmethods.extensions(
+                [(p, a) for p, a in own if os.path.basename(p) not in extended],
+                law["phi_err"], law["b_err"], run_name)
+            plan[key] += ext
+            if not all(_ended(os.path.join(folder, e.out)) for e in ext) or \
+                    aggregate.why_unusable(results.state(low_result)[2] or {}):
+                break
     return plan
+
+
+def _ended(path):
+    """True once the job whose result is ``path`` has run: to its end, or failed and kept."""
+    return results.ran_to_end(path) or results.failed_before(path)
 
 
 def plot(pts, rows, path, ax=None):

@@ -154,9 +154,11 @@ def law_run(source, source_params, theta, run_name):
     return Job("c", "run", p, run_name(p), (os.path.basename(source),))
 
 
-def below(source, source_params, run_name):
+def below(source, source_params, run_name, steps=1):
     """The first step of a law short of TARGET (``campaigns/friction --to-targets``): a
-    :func:`law_run` BELOW degrees under its start slope, nearer the law's intercept phi at
+    :func:`law_run` ``steps`` times BELOW degrees under its start slope, from its start state
+    (analysis/friction_law.target_plan goes one step lower each time a law is still short
+    once all it planned has run), nearer the law's intercept phi at
     I_D = 0. With the law's points at 17-21 deg (I_D from 0.04 to 0.23), phi is extrapolated
     over most of that span; one point at 16 deg (I_D 0.02-0.06, where the mixture still
     flows) was projected to divide the phi and b errors of every short law by 1.5 to 4, at
@@ -165,7 +167,10 @@ def below(source, source_params, run_name):
     Sr 1/2 and 1/4, Dr 2, 4 and 6 Sr 1/4); Dr 6 Sr 1/2 and Dr 8 Sr 3/4 gave noisier points
     than projected (slow, fluctuating flows near their stop) and went on to extensions. Where the mixture stops
     there, the run is lost and the extensions follow."""
-    return law_run(source, source_params, float(source_params["theta"]) - BELOW, run_name)
+    if not (isinstance(steps, int) and steps >= 1):
+        raise ValueError(f"below: steps must be a whole number >= 1, got {steps!r}")
+    return law_run(source, source_params, float(source_params["theta"]) - steps * BELOW,
+                   run_name)
 
 
 def plan(source, source_params, run_name, methods="abc", outcome=lambda name: None):

@@ -345,10 +345,10 @@ def test_campaigns_friction_to_targets_adds_a_slope_below_then_extends_every_poi
     from tests.test_analysis import bagnold_run
     src = tmp_path / "chute-Dr2-Sr0.25-theta17-H30-seed1-graded1.h5"
 
-    def write(path, theta, seed):
+    def write(path, theta, seed, **attrs):
         run, _ = bagnold_run(theta, 0.25, 2.0, n_blocks=4, seed=seed, tau_noise=tau_noise)
-        h5schema.write_run(path, dataclasses.replace(
-            run, attrs=dict(run.attrs, graded=1, t_reached=600.0, t_avg_from=200.0)))
+        h5schema.write_run(path, dataclasses.replace(run, attrs=dict(
+            run.attrs, graded=1, t_reached=600.0, t_avg_from=200.0, **attrs)), overwrite=True)
 
     def planned(res, what):
         return [ln.split()[2] for ln in res.stdout.splitlines()
@@ -374,5 +374,24 @@ def test_campaigns_friction_to_targets_adds_a_slope_below_then_extends_every_poi
     assert len(ext) == 4 and "7 jobs: 3 complete, 4 to run" in res.stdout
     for n in [src.name, low] + names:
         assert f"  c run {n[:-3]}-extended.h5 (after {n})" in res.stdout
+    # all of it run (one extension not steady) and still short: 2 deg under the start, from
+    # the start state; once that has ended, its own extension only
+    for k, n in enumerate(ext):
+        theta = next(t for t in (16.0, 17.0, 19.0, 21.0) if f"-theta{t:g}-" in n)
+        write(tmp_path / n, theta, 20 + k, init=str(tmp_path / n.replace("-extended", "")),
+              init_theta=theta, detectSteady=0, steady="not steady" if k == 0 else "steady")
+    res = friction(src, "--to-targets", "--dry-run")
+    lower, = planned(res, "")
+    assert "-theta15-" in lower and "init_" + src.name[:-3] in lower
+    assert "1 jobs to the targets: " in res.stdout
+    write(tmp_path / lower, 15.0, 30, init=str(src), init_theta=17.0)
+    res = friction(src, "--to-targets", "--dry-run")
+    assert planned(res, "") == [lower[:-3] + "-extended.h5"]
+    # where the mixture stops, nothing lower is tried
+    write(tmp_path / lower, 15.0, 30, init=str(src), init_theta=17.0, steady="stopped")
+    res = friction(src, "--to-targets", "--dry-run")
+    assert planned(res, "") == [] and "0 jobs to the targets" in res.stdout
+    with pytest.raises(ValueError, match="steps must be a whole number"):
+        fm.below(str(src), h5schema.read_attrs(src), lambda p: "x.h5", 0)
     res = friction(src, "--to-targets", "--methods", "abc", "--dry-run")
     assert res.returncode == 2 and "--to-targets extends method c" in res.stderr
