@@ -345,12 +345,15 @@ def extensions_table(runs):
                      f"{pm(s1['mu_star'], s1['mu_star_err'])} | {z['mu_star']:+.1f} |")
     if len(lines) == 2:
         return "No law point extended yet."
-    lines += ["", "| quantity | pairs | Σz²/n | 95 % upper bound |", "|---|---|---|---|"]
+    lines += ["", "| quantity | pairs | Σz²/n | 95 % upper bound | mean z (a drift between the "
+              "windows) |", "|---|---|---|---|---|"]
     for q, zs in pooled.items():
         if zs:
             n = len(zs)
+            drift = (pm(float(np.mean(zs)), float(np.std(zs, ddof=1) / math.sqrt(n)))
+                     if n > 1 else "–")
             lines.append(f"| {q} | {n} | {np.mean(np.square(zs)):.2f} | "
-                         f"{replicas.sps.chi2.ppf(0.975, n) / n:.2f} |")
+                         f"{replicas.sps.chi2.ppf(0.975, n) / n:.2f} | {drift} |")
     return "\n".join(lines)
 
 

@@ -142,7 +142,7 @@ def test_a_continuation_takes_the_row_of_a_run_not_steady_and_a_longer_cell_is_c
     assert "(the parts *profiles* and *friction laws*: 5 results)" in cost
     ext = gen[(study_docs.STUDY, "extensions")].splitlines()
     assert ext[2].startswith("| Dr 3 Sr 0.25 | 19 | ") and ext[2].endswith(" | +0.0 |")
-    assert ext[-2] == "| I_D | 1 | 0.00 | 5.02 |" and ext[-1].startswith("| mu_star | 1 | ")
+    assert ext[-2] == "| I_D | 1 | 0.00 | 5.02 | – |" and ext[-1].startswith("| mu_star | 1 | ")
     assert "| 3 | 0.25 | continued | steady | 300 / 700 |" in gen[(study_docs.STUDY, "mixtures")]
 
 
