@@ -145,9 +145,14 @@ def laws_table(pts, fits, costs, left=None):
                      f"{work:.0f} | {ext} |")
     if len(lines) == 2:
         return "No law measured yet."
-    lines += ["", f"{missing} of {len(lines) - 2} laws miss the targets; the jobs that would "
-                  f"bring them there not run yet: {len(todo)}, at most "
-                  f"{sum(todo) / 3600:.1f} core-hours at the unloaded rate (`campaigns/friction "
-                  f"--table campaigns/paper.table --to-targets`; a law's extensions are known "
-                  f"once its run below has ended)."]
+    plan = ("`campaigns/friction --table campaigns/paper.table --to-targets`; a law's "
+            "extensions are known once its run below has ended")
+    if missing and not todo:
+        summary = (f"{missing} of {len(lines) - 2} laws miss the targets, with nothing left to "
+                   f"run in the plan that brings laws there ({plan}): \"none (all run)\".")
+    else:
+        summary = (f"{missing} of {len(lines) - 2} laws miss the targets; the jobs that would "
+                   f"bring them there not run yet: {len(todo)}, at most "
+                   f"{sum(todo) / 3600:.1f} core-hours at the unloaded rate ({plan}).")
+    lines += ["", summary]
     return "\n".join(lines)

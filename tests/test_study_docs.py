@@ -197,6 +197,8 @@ def test_laws_table_says_which_law_misses_the_targets_and_the_work_that_would_me
                         "law's extensions are known once its run below has ended).")
     table = method_tables.laws_table(pts, fits, costs, {(4.0, 0.75): []}).splitlines()
     assert table[2].endswith("| b no | 10 | none (all run) |")
+    assert table[4].startswith("1 of 1 laws miss the targets, with nothing left to run in the "
+                               "plan") and table[4].endswith(': "none (all run)".')
     fits[0].update(b_err=0.05)                               # a law that meets them
     table = method_tables.laws_table(pts, fits, costs, left).splitlines()
     assert table[2].endswith("| yes | 10 | – |") and table[4].startswith("0 of 1 laws miss")
