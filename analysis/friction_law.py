@@ -192,28 +192,23 @@ def target_plan(sources, paths, run_name):
         plan[key] = []
         if frictionmethods.target_factor(law["phi_err"], law["b_err"]) <= 1.0:
             continue
-        folder = os.path.dirname(src)
+        own = [(p, a) for p, a in points[key] if not aggregate.is_extension(a)]
+        own_law = _law_fit(own, point_of)
+        # an extension's result marks its point extended, so none of these has run yet: the
+        # plan goes a round lower only once this list is empty
+        ext = frictionmethods.extensions(
+            [(p, a) for p, a in own if os.path.basename(p) not in extended],
+            own_law["phi_err"], own_law["b_err"], run_name)
         for steps in itertools.count(1):
             low = frictionmethods.below(src, src_attrs, run_name, steps)
             plan[key].append(low)
-            low_result = os.path.join(folder, low.out)
-            if not _ended(low_result):
-                break
-            own = [(p, a) for p, a in points[key] if not aggregate.is_extension(a)]
-            law = _law_fit(own, point_of)
-            ext = frictionmethods.extensions(
-                [(p, a) for p, a in own if os.path.basename(p) not in extended],
-                law["phi_err"], law["b_err"], run_name)
-            plan[key] += ext
-            if not all(_ended(os.path.join(folder, e.out)) for e in ext) or \
-                    aggregate.why_unusable(results.state(low_result)[2] or {}):
+            ended = results.outcome(os.path.join(os.path.dirname(src), low.out))
+            if ended is None:
+                break                                 # the extensions wait for it
+            if ext or ended != frictionmethods.STEADY:
+                plan[key] += ext
                 break
     return plan
-
-
-def _ended(path):
-    """True once the job whose result is ``path`` has run: to its end, or failed and kept."""
-    return results.ran_to_end(path) or results.failed_before(path)
 
 
 def plot(pts, rows, path, ax=None):
