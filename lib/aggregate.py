@@ -74,20 +74,26 @@ def is_extension(attrs):
     return continues_at_its_slope(attrs) and not int(attrs.get("detectSteady", 1))
 
 
+def _start_above(attrs):
+    """deg: how much steeper the ``init=`` result a run started from was (``init_theta`` less
+    the run's slope; negative if gentler), NaN without init or without ``init_theta``."""
+    if not attrs.get("init"):
+        return math.nan
+    return float(attrs.get("init_theta", math.nan)) - float(attrs["theta"])
+
+
 def is_run_below(attrs):
     """True for a run started (``init=``) from a result at a steeper slope (recorded as
     ``init_theta``): the run under a law's start slope (lib.frictionmethods.below). Law runs
     go up from their start, continuations stay at their slope."""
-    return bool(attrs.get("init")) and float(attrs.get("init_theta", math.nan)) > float(
-        attrs["theta"]) + 1e-6
+    return _start_above(attrs) > 1e-6
 
 
 def is_run_up(attrs):
     """True for a run started (``init=``) from a result at a gentler slope (``init_theta``): a
     law run above its start (lib.frictionmethods.law_run), the counterpart of
     :func:`is_run_below`."""
-    return bool(attrs.get("init")) and float(attrs.get("init_theta", math.nan)) < float(
-        attrs["theta"]) - 1e-6
+    return _start_above(attrs) < -1e-6
 
 
 def is_continuation(attrs):
