@@ -20,7 +20,6 @@ others are used, and the exit status is 1. Without any fit nothing is written: "
 steady points, need >= 2 distinct slopes/I", exit status 1.
 """
 import argparse
-import csv
 import itertools
 import os
 import sys
@@ -33,7 +32,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from lib import aggregate, batch, friction, frictionmethods, inputs, params, results, summary  # noqa: E402
+from lib import aggregate, batch, csvtable, friction, frictionmethods, inputs, params, results, summary  # noqa: E402
 
 FIELDS = ("kind", "Dr", "Sr", "n", "phi", "phi_err", "b", "b_err", "cov", "chi2", "dof")
 #: the groups fitted, in this order: the methods of lib/frictionmethods.py, then other ramps
@@ -293,10 +292,7 @@ def main(argv=None):
               file=sys.stderr)
         return 1
     os.makedirs(a.out, exist_ok=True)
-    with open(os.path.join(a.out, "friction_law.csv"), "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=FIELDS)
-        w.writeheader()
-        w.writerows(rows)
+    csvtable.write(os.path.join(a.out, "friction_law.csv"), rows, FIELDS)
     plot(pts, rows, os.path.join(a.out, "friction_law.png"))
     for r in rows:
         print(f"{r['kind']:6s} Dr={r['Dr']:g} Sr={r['Sr']:g} n={r['n']}: phi={r['phi']:.4f} "

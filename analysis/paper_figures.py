@@ -27,7 +27,6 @@ DIRs hold chute results and theta-ramp results (.h5). Writes to FIGDIR:
 Only complete, steady flows enter (the others are listed as skipped).
 """
 import argparse
-import csv
 import dataclasses
 import glob
 import os
@@ -43,7 +42,7 @@ import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
 
 from analysis import friction_law  # noqa: E402
-from lib import aggregate, errors, friction, frictionmethods, inputs, rheology, summary  # noqa: E402
+from lib import aggregate, csvtable, errors, friction, frictionmethods, inputs, rheology, summary  # noqa: E402
 
 #: input files that could not be read (reported on stderr; main exits 1)
 BAD = []
@@ -433,10 +432,7 @@ def main(argv=None):
     # every method's fit (the comparison of docs/study.md)
     campaign = [r for r in fits if r["kind"] == frictionmethods.CAMPAIGN]
     for name, rows in (("friction_law.csv", campaign), ("friction_methods.csv", fits)):
-        with open(os.path.join(a.out, name), "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=friction_law.FIELDS)
-            w.writeheader()
-            w.writerows(rows)
+        csvtable.write(os.path.join(a.out, name), rows, friction_law.FIELDS)
     law_pts = [p for p in pts if p[1] == frictionmethods.CAMPAIGN]
     if law_pts:                         # Fig. 3b: every mixture's law by the campaign's method
         fig3b(law_pts, campaign, os.path.join(a.out, "fig3b.png"))

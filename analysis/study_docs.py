@@ -30,7 +30,7 @@ from analysis import friction_law, method_tables, paper_figures, replica_tables 
 from analysis.markdown import fill, hand_numbers, pm  # noqa: E402
 import numpy as np  # noqa: E402
 
-from lib import (aggregate, batch, claims, errors, frictionmethods, h5schema, params,  # noqa: E402
+from lib import (aggregate, batch, claims, csvtable, errors, frictionmethods, h5schema, params,  # noqa: E402
                  replicas, results, rheology, summary)
 
 STUDY = os.path.join(ROOT, "docs", "study.md")
@@ -619,6 +619,23 @@ def blocks(dirs, cell=CELL_RESULTS):
     }
 
 
+def generated_tables_stale(new_dir, committed_dir):
+    """The generated tables of ``committed_dir`` that differ from those just made in
+    ``new_dir`` (paths relative to the checkout). CSVs are compared cell by cell at the
+    precision they are written at (lib.csvtable: the last digits of a fit differ between
+    machines); the markdown table as text."""
+    stale = []
+    for name in ("friction_law.csv", "friction_methods.csv", "paper_table.md"):
+        mine, theirs = os.path.join(new_dir, name), os.path.join(committed_dir, name)
+        if name.endswith(".csv"):
+            differ = bool(csvtable.differences(mine, theirs))
+        else:
+            differ = not os.path.exists(theirs) or open(mine).read() != open(theirs).read()
+        if differ:
+            stale.append(os.path.relpath(theirs, ROOT))
+    return stale
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("results", nargs="*", default=DEFAULT_RESULTS)
@@ -647,11 +664,8 @@ def main(argv=None):
         paper_figures.main(a.results + [os.path.join(d, "ramps") for d in a.results
                                         if os.path.isdir(os.path.join(d, "ramps"))]
                            + ["--out", out, "--theta", f"{THETA:g}"])
-        for name in ("friction_law.csv", "friction_methods.csv", "paper_table.md"):
-            mine, theirs = os.path.join(out, name), os.path.join(FIGDIR, name)
-            if a.check and (not os.path.exists(theirs)
-                            or open(mine).read() != open(theirs).read()):
-                stale.append(os.path.relpath(theirs, ROOT))
+        if a.check:
+            stale += generated_tables_stale(out, FIGDIR)
     if a.check:
         for ln in bad:
             print(f"study_docs: a number written by hand in docs/study.md: {ln.strip()[:120]}",

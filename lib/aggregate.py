@@ -5,12 +5,11 @@ order, with units. The table is written as CSV and as HDF5 (h5schema.write_table
 """
 from __future__ import annotations
 
-import csv
 import math
 
 import numpy as np
 
-from . import frictionmethods, summary
+from . import csvtable, frictionmethods, summary
 
 __all__ = ["COLUMNS", "summarise", "write_csv", "read_csv", "why_unusable", "deposit_theta",
            "continues_at_its_slope", "is_extension", "is_run_below", "is_run_up", "is_continuation", "is_own_start", "profile_rank"]
@@ -151,25 +150,22 @@ def summarise(run, name=""):
 
 
 def write_csv(path, rows):
-    with open(path, "w", newline="") as f:
-        wr = csv.DictWriter(f, fieldnames=list(COLUMNS))
-        wr.writeheader()
-        for r in rows:
-            wr.writerow({k: r.get(k, "") for k in COLUMNS})
+    """``rows`` as CSV, numbers at the precision they carry (lib.csvtable); empty where missing."""
+    csvtable.write(path, rows, list(COLUMNS))
 
 
 def read_csv(path):
     """Rows as dicts, numbers converted."""
+    fields, rows = csvtable.read(path)
     out = []
-    with open(path, newline="") as f:
-        for r in csv.DictReader(f):
-            row = {}
-            for k, v in r.items():
-                try:
-                    row[k] = float(v)
-                except ValueError:
-                    row[k] = v
-            out.append(row)
+    for r in rows:
+        row = {}
+        for k, v in zip(fields, r):
+            try:
+                row[k] = float(v)
+            except ValueError:
+                row[k] = v
+        out.append(row)
     return out
 
 
