@@ -45,7 +45,7 @@ def main(argv=None):
     print(f"H_measured={h:.2f} d_s, nu_bulk={nu_b:.4f}, overlaps: max {at.get('overlap_max', np.nan):.2e} "
           f"(averaging window {at.get('overlap_max_avg', np.nan):.2e}), mean {at.get('overlap_mean', np.nan):.2e}")
     p, tau = rheology.pressure_shear(pr.sigma)
-    p_w, _ = rheology.weight_above(pr.edges, pr.nu, at["theta"])
+    p_w, _ = rheology.weight_load(pr, at["theta"])
     p_err = pr.sigma_err[:, 1, 1]
     tau_err = 0.5 * np.hypot(pr.sigma_err[:, 0, 1], pr.sigma_err[:, 1, 0])
     loc = rheology.local_rheology(pr.y, pr.nu_s, pr.nu_l, pr.vx, pr.sigma, at["Dr"])

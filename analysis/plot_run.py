@@ -31,7 +31,7 @@ def plot_profiles(run, path):
     h, _, central = rheology.central_part(pr)
     p, tau = rheology.pressure_shear(pr.sigma)
     p_err = pr.sigma_err[:, 1, 1]
-    p_w, tau_w = rheology.weight_above(pr.edges, pr.nu, a["theta"])
+    p_w, tau_w = rheology.weight_load(pr, a["theta"])
     d = rheology.mean_diameter(pr.nu_s, pr.nu_l, a["Dr"]) if a["Sr"] > 0 else np.ones_like(y)
     gd = rheology.shear_rate(y, pr.vx)
     with np.errstate(invalid="ignore", divide="ignore"):

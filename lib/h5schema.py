@@ -23,6 +23,7 @@ import tempfile
 import h5py
 import numpy as np
 
+from .cg import SUMS as CG_SUMS, CGSums
 from .params import SPEC
 from .profiles import Profiles, widen_errors
 from .scene import Bed, Grains, Start
@@ -55,6 +56,21 @@ DATASETS = {
     "profiles/blocks/nu_l": ("B,n", "1", "nu_l per block"),
     "profiles/blocks/vx": ("B,n", "sqrt(g d_s)", "vx per block"),
     "profiles/blocks/sigma": ("B,n,2,2", "rho g d_s", "sigma per block"),
+    "profiles/weight": ("n", "rho d_s", "weight of the grain centres above each bin centre, on the kernel of vx and sigma "
+                        "(times g cos theta: the load P balances; lib.cg). Absent in results recorded without consistent fields, "
+                        "whose vx is mass-weighted over disk areas and sigma a slab average"),
+    "profiles/blocks/weight": ("B,n", "rho d_s", "weight per block (with profiles/weight)"),
+    "profiles/cg/edges": ("m+1", "d_s", "edges of the fine slabs of the coarse-graining sums (lib.cg)"),
+    "profiles/cg/mass": ("m", "rho d_s", "(1/L) sum of m_i over the centres in each slab, per frame"),
+    "profiles/cg/mom": ("m,2", "rho d_s sqrt(g d_s)", "(1/L) sum of m_i v_i over the centres in each slab, per frame"),
+    "profiles/cg/mvv": ("m,2,2", "rho g d_s^2", "(1/L) sum of m_i v_i v_i over the centres in each slab, per frame"),
+    "profiles/cg/fl": ("m,2,2", "rho g d_s^2", "-(1/L) sum of F_c l_c times the fraction of each branch in the slab, per frame"),
+    "profiles/cg/below": ("m", "rho d_s", "(1/L) sum of m_i times the share of the slab below each centre, per frame"),
+    "profiles/cg/blocks/mass": ("B,m", "rho d_s", "cg/mass per averaging block"),
+    "profiles/cg/blocks/mom": ("B,m,2", "rho d_s sqrt(g d_s)", "cg/mom per block"),
+    "profiles/cg/blocks/mvv": ("B,m,2,2", "rho g d_s^2", "cg/mvv per block"),
+    "profiles/cg/blocks/fl": ("B,m,2,2", "rho g d_s^2", "cg/fl per block"),
+    "profiles/cg/blocks/below": ("B,m", "rho d_s", "cg/below per block"),
     "timeseries/t": ("T", "t0", "time of the sample"),
     "timeseries/vx_mean": ("T", "sqrt(g d_s)", "mass-weighted mean velocity of all grains along x"),
     "timeseries/ekin": ("T", "rho g d_s^3", "kinetic energy (translation + rotation) of all grains"),
@@ -127,7 +143,9 @@ _RAMP_RENAMED = {"ramp/mu_star": "ramp/mu", "ramp/mu_star_err": "ramp/mu_err",
 
 TIMESERIES = tuple(k.split("/")[1] for k in DATASETS if k.startswith("timeseries/"))
 _PROFILE_FIELDS = tuple(f.name for f in dataclasses.fields(Profiles)
-                        if f.name not in ("blocks", "err_factor", "tau_vx"))
+                        if f.name not in ("blocks", "err_factor", "tau_vx", "cg", "cg_width"))
+#: profile datasets a result may lack (recorded without the consistent coarse-graining)
+_OPTIONAL = ("profiles/weight", "profiles/blocks/weight")
 
 #: derived root attributes: name -> (unit, meaning)
 DERIVED = {
@@ -258,21 +276,23 @@ def write_run(path, run: Run, overwrite=False):
             pr = run.profiles
             n = len(pr.y)
             n_b = len(pr.blocks["nu"]) if pr.blocks is not None else 0
+            m = len(pr.cg.edges) - 1 if pr.cg is not None else 0
             for path_, (shape, _, _) in DATASETS.items():
                 if not path_.startswith("profiles/"):
                     continue
-                if path_.startswith("profiles/blocks/"):
-                    if pr.blocks is None:
+                a = _profile_array(pr, path_)
+                if a is None:               # no blocks, or recorded without consistent fields
+                    if path_.startswith(("profiles/blocks/", "profiles/cg/")) or path_ in _OPTIONAL:
                         continue
-                    a = np.asarray(pr.blocks[path_.split("/")[2]], float)
-                else:
-                    a = np.asarray(getattr(pr, path_.split("/")[1]), float)
-                want = tuple({"n+1": n + 1, "n": n, "B": n_b}.get(s) or int(s)
-                             for s in shape.split(","))
+                    raise ValueError(f"{path_} is missing")
+                want = tuple({"n+1": n + 1, "n": n, "B": n_b, "m": m, "m+1": m + 1}.get(s)
+                             or int(s) for s in shape.split(","))
                 if a.shape != want:
                     raise ValueError(f"{path_} has shape {a.shape}, schema says {want}")
                 _dataset(f, path_, a)
             g = f["profiles"]
+            if pr.cg is not None:
+                g.attrs["cg_width"] = pr.cg_width
             g.attrs["n_samples"] = pr.n_samples
             g.attrs["t_first"] = pr.t_first
             g.attrs["t_last"] = pr.t_last
@@ -287,6 +307,29 @@ def write_run(path, run: Run, overwrite=False):
                 ds.attrs["units"], ds.attrs["meaning"] = unit, meaning
         if run.final is not None:
             _write_final(f, run.final)
+
+
+def _profile_array(pr, path):
+    """The array of ``pr`` (Profiles) that the dataset ``path`` holds, or None if it has none."""
+    parts = path.split("/")[1:]
+    if parts[0] == "cg":
+        if pr.cg is None:
+            return None
+        if parts[1] == "blocks":
+            return None if pr.cg.blocks is None else np.asarray(pr.cg.blocks[parts[2]], float)
+        return np.asarray(getattr(pr.cg, parts[1]), float)
+    if parts[0] == "blocks":
+        if pr.blocks is None or parts[1] not in pr.blocks:
+            return None
+        return np.asarray(pr.blocks[parts[1]], float)
+    a = getattr(pr, parts[0])
+    return None if a is None else np.asarray(a, float)
+
+
+def _read_cg(g):
+    """lib.cg.CGSums of a result's ``profiles/cg`` group."""
+    blocks = {k: g["blocks"][k][()] for k in g["blocks"]} if "blocks" in g else None
+    return CGSums(**{k: g[k][()] for k in ("edges",) + tuple(CG_SUMS)}, blocks=blocks)
 
 
 def _write_final(f, start: Start):
@@ -348,6 +391,8 @@ def read_run(path, widen=True) -> Run:
             kw = {name: g[name][()] for name in _PROFILE_FIELDS if name in g}
             if "blocks" in g:
                 kw["blocks"] = {name: g["blocks"][name][()] for name in g["blocks"]}
+            if "cg" in g:
+                kw.update(cg=_read_cg(g["cg"]), cg_width=float(g.attrs["cg_width"]))
             kw.update(n_samples=int(g.attrs["n_samples"]), t_first=float(g.attrs["t_first"]),
                       t_last=float(g.attrs["t_last"]))
             # stored errors are plain block errors; what is read carries the correlation factor

@@ -19,6 +19,12 @@ tau = -sigma_xy (lib.rheology.pressure_shear), so that eq. (3) of the paper read
 tau = rho g sin(theta) int_y^inf nu dy' > 0.
 
 Samples are kept per frame so that errors come from block averaging (``stats``).
+
+These are the profiles of runs recorded before the consistent coarse-graining: nu is the right
+field for the paper's solid fractions, but its weight (eq. 3) and the branch stress are two
+coarse-grainings that agree only for grains small against the bins. An accumulator made with
+``cg_width`` also sums over fine slabs (lib.cg), and its velocity and stress come from one kernel
+with the mass density, so that the weight of the centres (``weight``) balances them bin by bin.
 """
 from __future__ import annotations
 
@@ -26,9 +32,9 @@ import dataclasses
 
 import numpy as np
 
-from . import slabs, stats
+from . import cg as cgmod, slabs, stats
 
-__all__ = ["Snapshot", "Profiles", "ProfileAccumulator", "widen_errors"]
+__all__ = ["Snapshot", "Profiles", "ProfileAccumulator", "widen_errors", "frames_per_pack"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -74,6 +80,11 @@ class Profiles:
     err_factor: the factor the ``*_err`` carry over plain block errors, and by which errors
         derived from ``blocks`` must be widened (:func:`widen_errors`; 1 = plain block errors)
     tau_vx: correlation time (t0) of the mean velocity over the window (NaN if not measured)
+    cg: lib.cg.CGSums of the fine-slab sums, or None (results recorded without them)
+    weight (n,) or None: the weight of the centres above each bin centre seen by the same kernel
+        as vx and sigma (lib.cg), rho d_s (times g cos theta: the load P balances); None when vx
+        and sigma are the slab fields above (mixed coarse-graining)
+    cg_width: standard deviation (d_s) of the kernel of vx, sigma and weight (NaN: slab fields)
     """
 
     edges: np.ndarray
@@ -95,6 +106,9 @@ class Profiles:
     blocks: dict | None = None
     err_factor: float = 1.0
     tau_vx: float = float("nan")
+    cg: cgmod.CGSums | None = None
+    weight: np.ndarray | None = None
+    cg_width: float = float("nan")
 
 
 _ERR_FIELDS = ("nu_err", "nu_s_err", "nu_l_err", "vx_err", "sigma_err")
@@ -124,6 +138,16 @@ def widen_errors(profiles, t, vx_mean):
                                **{k: getattr(profiles, k) * rescale for k in _ERR_FIELDS})
 
 
+#: time (t0) one stored pack of frames spans in a run (:func:`frames_per_pack`)
+PACK_TIME = 1.0
+
+
+def frames_per_pack(sample_every):
+    """Frames summed into one stored pack for samples every ``sample_every`` t0: a pack spans
+    about :data:`PACK_TIME`, far shorter than any averaging block (windows last hundreds of t0)."""
+    return max(1, int(round(PACK_TIME / sample_every)))
+
+
 #: profiles kept per block (Profiles.blocks)
 BLOCK_FIELDS = ("nu", "nu_s", "nu_l", "vx", "sigma")
 
@@ -134,71 +158,125 @@ _FIELDS = {"area_s": (), "area_l": (), "mass": (), "mom": (2,), "mvv": (2, 2), "
 class ProfileAccumulator:
     """Accumulate frames, then conclude: ``acc.add(snap)`` per sample, ``acc.result(n_blocks)``.
 
-    edges : (n_bins + 1,) increasing bin edges, d_s.
+    edges : (n_bins + 1,) increasing bin edges, d_s. cg_width : None (the slab fields alone), or
+    the kernel width (d_s) of the consistent fields (lib.cg): fine-slab sums are then kept too
+    and the result's vx, sigma and weight come from them. pack : frames summed into one stored
+    entry (a pack, time-stamped by its first and last frame), so that frequent samples cost no
+    memory: the contact stress decorrelates within a few contact times, and sampling it often is
+    what makes its time average precise. Windows and blocks start and end on packs.
     """
 
-    def __init__(self, edges):
+    def __init__(self, edges, cg_width=None, pack=1):
         self.edges = np.asarray(edges, float)
         if self.edges.ndim != 1 or len(self.edges) < 2 or np.any(np.diff(self.edges) <= 0):
             raise ValueError("edges must be a 1-D increasing array of at least two values")
-        self.frames = {name: [] for name in _FIELDS}
-        self.times = []
+        if int(pack) < 1:
+            raise ValueError(f"pack must be a positive number of frames, got {pack!r}")
+        self.pack = int(pack)
+        self.cg_width = None if cg_width is None else float(cg_width)
+        self.cg_edges = None if cg_width is None else cgmod.fine_edges(self.edges)
+        self.frames = {name: [] for name in self._names()}
+        self.times, self.ends, self.counts = [], [], []
+        self._open = None                       # the pack being filled: (sums, first t, last t, n)
+
+    def _names(self):
+        return list(_FIELDS) + ([] if self.cg_edges is None else [f"cg_{k}" for k in cgmod.SUMS])
 
     @property
     def n_samples(self):
-        return len(self.times)
+        return int(sum(self.counts)) + (self._open[3] if self._open else 0)
 
     def add(self, snap: Snapshot):
         """Add one frame (no normalising here)."""
         frame = frame_sums(snap, self.edges)
-        for name in _FIELDS:
-            self.frames[name].append(frame[name])
-        self.times.append(float(snap.t))
+        if self.cg_edges is not None:
+            frame.update({f"cg_{k}": v for k, v in cgmod.frame_sums(snap, self.cg_edges).items()})
+        t = float(snap.t)
+        if self._open is None:
+            self._open = (frame, t, t, 1)
+        else:
+            sums, t0, _, n = self._open
+            self._open = ({k: sums[k] + frame[k] for k in sums}, t0, t, n + 1)
         self.length = float(snap.length)
+        if self._open[3] >= self.pack:
+            self._close()
+
+    def _close(self):
+        if self._open is None:
+            return
+        sums, t0, t1, n = self._open
+        for name in self.frames:
+            self.frames[name].append(sums[name])
+        self.times.append(t0)
+        self.ends.append(t1)
+        self.counts.append(n)
+        self._open = None
 
     def state(self):
-        """Everything needed to rebuild this accumulator (for checkpoints): dict of arrays."""
-        out = {"edges": self.edges, "times": np.asarray(self.times)}
-        nb = len(self.edges) - 1
-        for name, shape in _FIELDS.items():
+        """Everything needed to rebuild this accumulator (for checkpoints): dict of arrays.
+        The pack being filled is closed first."""
+        self._close()
+        out = {"edges": self.edges, "times": np.asarray(self.times), "ends": np.asarray(self.ends),
+               "counts": np.asarray(self.counts, int), "pack": np.asarray(self.pack)}
+        shapes = dict(_FIELDS)
+        nbs = dict.fromkeys(_FIELDS, len(self.edges) - 1)
+        if self.cg_edges is not None:
+            out["cg_width"] = np.asarray(self.cg_width)
+            shapes.update({f"cg_{k}": v for k, v in cgmod.SUMS.items()})
+            nbs.update(dict.fromkeys((f"cg_{k}" for k in cgmod.SUMS), len(self.cg_edges) - 1))
+        for name, shape in shapes.items():
             out[name] = (np.asarray(self.frames[name]) if self.frames[name]
-                         else np.zeros((0, nb) + shape))
+                         else np.zeros((0, nbs[name]) + shape))
         out["length"] = np.asarray(getattr(self, "length", np.nan))
         return out
 
     @classmethod
     def from_state(cls, st):
-        acc = cls(st["edges"])
+        width = float(st["cg_width"]) if "cg_width" in st else None
+        acc = cls(st["edges"], cg_width=width, pack=int(st["pack"]) if "pack" in st else 1)
         acc.times = list(np.asarray(st["times"], float))
-        for name in _FIELDS:
+        acc.ends = list(np.asarray(st["ends"], float)) if "ends" in st else list(acc.times)
+        acc.counts = (list(np.asarray(st["counts"], int)) if "counts" in st
+                      else [1] * len(acc.times))
+        for name in acc.frames:
             acc.frames[name] = list(np.asarray(st[name]))
         if np.isfinite(st["length"]):
             acc.length = float(st["length"])
         return acc
 
     def drop_before(self, t):
-        """Forget frames sampled before time ``t`` (t0)."""
+        """Forget the packs begun before time ``t`` (t0)."""
+        self._close()
         keep = int(np.searchsorted(np.asarray(self.times), t - 1e-9))
-        self.times = self.times[keep:]
+        self.times, self.ends, self.counts = self.times[keep:], self.ends[keep:], self.counts[keep:]
         for name in self.frames:
             self.frames[name] = self.frames[name][keep:]
 
+    def packs_from(self, t_from):
+        """Stored packs begun at or after ``t_from`` (t0), the pack being filled closed first:
+        how many averaging blocks a window from there can have."""
+        self._close()
+        return len(self.times) - int(np.searchsorted(np.asarray(self.times), t_from - 1e-9))
+
     def result(self, n_blocks, trim=True, t_from=None) -> Profiles:
-        """Average the frames (those at t >= ``t_from`` if given); errors from ``n_blocks``
-        contiguous blocks of frames.
+        """Average the frames (the packs begun at t >= ``t_from`` if given); errors from
+        ``n_blocks`` contiguous blocks of packs.
 
         With ``trim``, bins above the highest bin any grain ever reached are dropped.
         """
+        self._close()
         first = 0 if t_from is None else int(np.searchsorted(np.asarray(self.times), t_from - 1e-9))
         times = self.times[first:]
         if not times:
             raise RuntimeError("no samples were added: call add() before result()")
-        arrays = {name: np.asarray(v[first:]) for name, v in self.frames.items()}
-        total = _derive({k: v.sum(axis=0) for k, v in arrays.items()}, len(times),
+        counts = np.asarray(self.counts[first:], int)
+        arrays = {name: np.asarray(self.frames[name][first:]) for name in _FIELDS}
+        slices = stats.block_slices(len(times), n_blocks)
+        total = _derive({k: v.sum(axis=0) for k, v in arrays.items()}, int(counts.sum()),
                         self.edges, self.length)
-        blocks = [_derive({k: v[s].sum(axis=0) for k, v in arrays.items()}, s.stop - s.start,
+        blocks = [_derive({k: v[s].sum(axis=0) for k, v in arrays.items()}, int(counts[s].sum()),
                           self.edges, self.length)
-                  for s in stats.block_slices(len(times), n_blocks)]
+                  for s in slices]
         err = {k: stats.block_error([b[k] for b in blocks]) for k in total}
         nb = len(self.edges) - 1
         if trim:
@@ -206,14 +284,19 @@ class ProfileAccumulator:
             nb = int(seen[-1]) + 1 if len(seen) else 1
         cut = slice(0, nb)
         edges = self.edges[: nb + 1]
-        return Profiles(
+        pr = Profiles(
             edges=edges, y=0.5 * (edges[1:] + edges[:-1]),
             nu=total["nu"][cut], nu_s=total["nu_s"][cut], nu_l=total["nu_l"][cut],
             vx=total["vx"][cut], sigma=total["sigma"][cut], sigma_kin=total["sigma_kin"][cut],
             nu_err=err["nu"][cut], nu_s_err=err["nu_s"][cut], nu_l_err=err["nu_l"][cut],
             vx_err=err["vx"][cut], sigma_err=err["sigma"][cut],
-            n_samples=len(times), t_first=times[0], t_last=times[-1],
+            n_samples=int(counts.sum()), t_first=times[0], t_last=self.ends[-1],
             blocks={k: np.array([b[k][cut] for b in blocks]) for k in BLOCK_FIELDS})
+        if self.cg_edges is None:
+            return pr
+        sums = cgmod.mean_sums(self.cg_edges, {k: np.asarray(self.frames[f"cg_{k}"][first:])
+                                               for k in cgmod.SUMS}, counts, self.length, slices)
+        return cgmod.consistent(dataclasses.replace(pr, cg=sums), self.cg_width)
 
 
 def frame_sums(snap: Snapshot, edges):

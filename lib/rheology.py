@@ -17,7 +17,7 @@ import numpy as np
 
 from . import stats
 
-__all__ = ["mean_diameter", "weight_above", "flow_height", "shear_rate", "pressure_shear",
+__all__ = ["mean_diameter", "weight_above", "weight_load", "flow_height", "shear_rate", "pressure_shear",
            "inertial_number", "local_rheology", "FlowPoint", "central_part", "flow_point",
            "block_points",
            "Collapse", "mono_inertial_at", "ratios_to_mono", "collapse", "Balance",
@@ -48,6 +48,23 @@ def weight_above(edges, nu, theta_deg):
     above = np.cumsum(mass[::-1])[::-1] - mass / 2          # half of the own bin
     th = np.radians(theta_deg)
     return above * np.cos(th), above * np.sin(th)
+
+
+def weight_load(profiles, theta_deg, block=None):
+    """(P_w, tau_w)(y), the load of the material above each bin centre that P and tau balance
+    in a steady uniform layer (eq. 3), two (n,) arrays in rho g d_s.
+
+    With consistent fields (``profiles.weight``, lib.cg) it is g (cos, sin) theta times the
+    weight of the centres seen by the stresses' own kernel, which balances them exactly; for
+    profiles recorded without it, :func:`weight_above` of nu (another coarse-graining than the
+    branch stress: they agree only for grains small against the bins). ``block``: the same for
+    one averaging block (``profiles.blocks``)."""
+    if profiles.weight is not None:
+        w = profiles.weight if block is None else profiles.blocks["weight"][block]
+        th = np.radians(theta_deg)
+        return np.asarray(w) * np.cos(th), np.asarray(w) * np.sin(th)
+    nu = profiles.nu if block is None else profiles.blocks["nu"][block]
+    return weight_above(profiles.edges, nu, theta_deg)
 
 
 def flow_height(edges, nu):
@@ -294,7 +311,7 @@ class Balance:
     """Momentum balance of a steady uniform layer (eq. 3) over a set of bins, rho g d_s.
 
     dP, dtau: means over the bins of P(y) - P_w(y) and tau(y) - tau_w(y), (P_w, tau_w) the
-    weight of the material above (:func:`weight_above`); 0 in a steady uniform flow.
+    weight of the material above (:func:`weight_load`); 0 in a steady uniform flow.
     dP_err, dtau_err: their block errors times ``profiles.err_factor`` (NaN without blocks).
     P_w, tau_w: the means of the weight over the same bins (the scale); n: the bins.
     """
@@ -318,18 +335,18 @@ def momentum_balance(profiles, theta_deg, mask, sigma=None) -> Balance:
     mask = np.asarray(mask, bool)
     shift = 0.0 if sigma is None else np.asarray(sigma, float) - profiles.sigma
 
-    def deviation(nu, sig):
+    def deviation(block, sig):
         p, tau = pressure_shear(sig)
-        p_w, tau_w = weight_above(profiles.edges, nu, theta_deg)
+        p_w, tau_w = weight_load(profiles, theta_deg, block)
         return np.mean((p - p_w)[mask]), np.mean((tau - tau_w)[mask])
 
-    d_p, d_tau = deviation(profiles.nu, profiles.sigma + shift)
+    d_p, d_tau = deviation(None, profiles.sigma + shift)
     err = (np.nan, np.nan)
     b = profiles.blocks
     if b is not None and len(b["nu"]) >= 2:
-        per = [deviation(b["nu"][i], b["sigma"][i] + shift) for i in range(len(b["nu"]))]
+        per = [deviation(i, b["sigma"][i] + shift) for i in range(len(b["nu"]))]
         err = stats.block_error(per) * profiles.err_factor
-    p_w, tau_w = weight_above(profiles.edges, profiles.nu, theta_deg)
+    p_w, tau_w = weight_load(profiles, theta_deg)
     return Balance(dP=float(d_p), dP_err=float(err[0]), dtau=float(d_tau),
                    dtau_err=float(err[1]), P_w=float(np.mean(p_w[mask])),
                    tau_w=float(np.mean(tau_w[mask])), n=int(mask.sum()))

@@ -360,7 +360,7 @@ def assemble(p, meta, cal, policy, series, acc, large, status, clock, final, ver
     ts = {k: np.asarray(v, float) for k, v in series.items()}
     t_from = policy.t_avg_from(clock.t)
     profiles = None
-    if np.sum(np.asarray(acc.times) >= t_from - 1e-9) >= p["nBlocks"]:
+    if acc.packs_from(t_from) >= p["nBlocks"]:
         profiles = acc.result(p["nBlocks"], t_from=t_from)
     h_meas, nu_bulk = (rheology.flow_height(profiles.edges, profiles.nu) if profiles
                        else (math.nan, math.nan))

@@ -4,14 +4,14 @@ import h5py
 import numpy as np
 import pytest
 
-from lib import h5schema, params
+from lib import cg, h5schema, params
 from lib.profiles import ProfileAccumulator
 from tests.test_profiles import lattice, snapshot
 
 
 def make_run(status="complete"):
     pos, r = lattice()
-    acc = ProfileAccumulator(np.arange(8.0))
+    acc = ProfileAccumulator(np.arange(8.0), cg_width=cg.WIDTH)
     for k in range(4):
         acc.add(snapshot(pos, np.tile([1.0, 0.0], (len(pos), 1)), r, t=k))
     attrs = dict(params.validate(params.defaults()), status=status, steady="unknown", dt=1e-4)

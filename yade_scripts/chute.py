@@ -28,10 +28,10 @@ import numpy as np  # noqa: E402
 from yade import O, PyRunner, utils  # noqa: E402
 from yade.config import version as yade_version  # noqa: E402
 
-from lib import h5schema, monitor, params, runfiles, scene  # noqa: E402
+from lib import cg, h5schema, monitor, params, runfiles, scene  # noqa: E402
 from lib.runcontrol import hold_lock, release_all, stop_on_signal  # noqa: E402
 from lib.runpolicy import RunPolicy  # noqa: E402
-from lib.profiles import ProfileAccumulator  # noqa: E402
+from lib.profiles import ProfileAccumulator, frames_per_pack  # noqa: E402
 from yade_scripts import build, state  # noqa: E402
 
 EXIT_REFUSED, EXIT_BROKEN, EXIT_INTERRUPTED, EXIT_UNWRITTEN = 2, 3, 4, 5
@@ -54,7 +54,8 @@ class Chute:
     def __init__(self, p, cal, cell, meta):
         self.p, self.cal, self.cell, self.meta = p, cal, cell, meta
         self.ids, self.large = state.grain_ids()
-        self.acc = ProfileAccumulator(scene.profile_edges(p))
+        self.acc = ProfileAccumulator(scene.profile_edges(p), cg_width=cg.WIDTH,
+                                      pack=frames_per_pack(p["sampleEvery"]))
         self.series = {name: [] for name in h5schema.TIMESERIES}
         self.policy = RunPolicy(p)
         self.failure = None
