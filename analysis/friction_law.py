@@ -45,8 +45,8 @@ KIND_NAMES = {"c": "steady", "a": "slow ramp", "b": "ramp pair", "ramp": "ramp"}
 
 
 def mixture(attrs):
-    """(Dr, Sr) key; the quasi-monodisperse systems share the key (1, 0)."""
-    return (1.0, 0.0) if attrs["Sr"] == 0 else (float(attrs["Dr"]), float(attrs["Sr"]))
+    """(Dr, Sr) key of a result's attributes (lib.params.mixture_key)."""
+    return params.mixture_key(attrs["Dr"], attrs["Sr"])
 
 
 def load_points(paths, bad=None, costs=None):

@@ -26,7 +26,7 @@ import tempfile
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from analysis import friction_law, method_tables, paper_figures, replica_tables  # noqa: E402
+from analysis import friction_law, locality_tables, method_tables, paper_figures, replica_tables  # noqa: E402
 from analysis.markdown import fill, hand_numbers, pm  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -42,6 +42,8 @@ DEFAULT_RESULTS = [os.path.join(ROOT, "campaigns", "results", "paper")]
 PAPER_L = params.defaults()["L"]        #: d_s, the paper's cell length (period 50 d_s)
 #: the runs in a longer cell (campaigns/cell.table): compared with the paper's, not mixed in
 CELL_RESULTS = os.path.join(ROOT, "campaigns", "results", "cell")
+#: the law across heights, with the consistent fields (campaigns/heights.table)
+HEIGHTS_RESULTS = os.path.join(ROOT, "campaigns", "results", "heights")
 #: the paper's mixtures (section 2): D_r x S_r
 PAPER_DR, PAPER_SR = (2, 3, 4, 6, 8), (0.25, 0.5, 0.75)
 THETA = 17.0
@@ -579,11 +581,20 @@ def targets_left(folder, table=PAPER_TABLE):
             for key, jobs in plan.items()}
 
 
-def blocks(dirs, cell=CELL_RESULTS):
+def blocks(dirs, cell=CELL_RESULTS, heights=HEIGHTS_RESULTS, figure_data=None):
     """{(file, block name): markdown} of every generated block, from the results folders
-    ``dirs`` and the folder of runs in a longer cell ``cell`` (if it exists)."""
+    ``dirs``, the folder of runs in a longer cell ``cell`` and that of the law across heights
+    ``heights`` (if they exist). ``figure_data``, a dict if given, gets what the figures made
+    beside the blocks need (the points of the law across heights)."""
     runs = load(dirs)
     cell_runs = load([cell]) if os.path.isdir(cell) else []
+    height_runs = load([heights]) if os.path.isdir(heights) else []
+    key = lambda r: params.mixture_key(r.attrs["Dr"], r.attrs["Sr"])  # noqa: E731
+    height_keys = {key(r) for _, r in height_runs}
+    height_pts = locality_tables.points(height_runs + [(f, r) for f, r in runs
+                                                       if key(r) in height_keys])
+    if figure_data is not None:
+        figure_data["locality"] = height_pts
     files = [f for d in dirs for f in sorted(glob.glob(os.path.join(d, "*.h5")))
              + sorted(glob.glob(os.path.join(d, "ramps", "*.h5")))]
     ramps = [(f, h5schema.read_ramp(f)[0]) for f in files if results.kind_of(f) == "ramp"]
@@ -591,7 +602,7 @@ def blocks(dirs, cell=CELL_RESULTS):
     pts = friction_law.load_points(files, costs=costs)
     fits = friction_law.fit_groups(pts)
     steady = paper_figures.steady_runs([p for p, _ in runs], THETA)
-    folders = dirs[:1] + ([cell] if cell_runs else [])
+    folders = dirs[:1] + ([cell] if cell_runs else []) + ([heights] if height_runs else [])
     size_text = []
     for d in folders:
         sizes = results.sizes(d)
@@ -611,6 +622,9 @@ def blocks(dirs, cell=CELL_RESULTS):
         (STUDY, "cell"): cell_table(cell_runs, steady),
         (STUDY, "unsteady"): unsteady_table(runs + cell_runs),
         (STUDY, "data"): "; ".join(size_text) + ".",
+        (STUDY, "balance"): locality_tables.balance_table(height_runs),
+        (STUDY, "widths"): locality_tables.width_table(height_runs),
+        (STUDY, "locality"): locality_tables.locality_table(height_pts),
         (CLUSTER, "paper-estimate"): estimate_block(),
         (BENCHMARK, "replicas"): replica_tables.replica_table(runs),
         (BENCHMARK, "replica-diagnostics"): replica_tables.replica_diagnostics(runs),
@@ -645,7 +659,8 @@ def main(argv=None):
         if not os.path.isdir(d) and a.results is not DEFAULT_RESULTS:
             print(f"study_docs: results folder {d!r} does not exist", file=sys.stderr)
             return 2
-    gen = blocks(a.results)
+    figure_data = {}
+    gen = blocks(a.results, figure_data=figure_data)
     stale = []
     for path in sorted({p for p, _ in gen}):
         text = open(path).read()
@@ -664,6 +679,7 @@ def main(argv=None):
         paper_figures.main(a.results + [os.path.join(d, "ramps") for d in a.results
                                         if os.path.isdir(os.path.join(d, "ramps"))]
                            + ["--out", out, "--theta", f"{THETA:g}"])
+        locality_tables.figure(figure_data["locality"], os.path.join(out, "locality.png"))
         if a.check:
             stale += generated_tables_stale(out, FIGDIR)
     if a.check:

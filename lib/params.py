@@ -326,6 +326,11 @@ def default_out(p: dict) -> str:
     return f"runs/chute-{'-'.join(tags)}.h5"
 
 
+def mixture_key(dr, sr) -> tuple:
+    """A mixture's key (Dr, Sr) as floats; the quasi-monodisperse layers share (1, 0)."""
+    return (1.0, 0.0) if float(sr) == 0 else (float(dr), float(sr))
+
+
 def mixture_name(dr, sr) -> str:
     """A mixture's name in tables and messages: 'mono' for the quasi-monodisperse layer
     (Sr = 0, whatever Dr says), else 'Dr 4 Sr 0.75'."""
