@@ -16,10 +16,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from analysis.markdown import pm  # noqa: E402
-from lib import aggregate, cg, locality, params, rheology, stats, summary  # noqa: E402
+from lib import aggregate, cg, claims, locality, params, rheology, stats, summary  # noqa: E402
 
 __all__ = ["WIDTHS", "consistent_runs", "points", "balance_table", "width_table",
-           "locality_table", "figure"]
+           "locality_table", "figure", "claims_rows"]
 
 #: kernel widths (d_s) at which the fields are compared: half a small grain to half the largest
 WIDTHS = (0.5, 1.0, 2.0, 4.0)
@@ -181,3 +181,58 @@ def figure(pts, path):
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def claims_rows(runs, theta=17.0, height=30.0):
+    """Markdown: claims (iii), (iv) and (vii) of the paper re-stated with the consistent fields,
+    from the consistent results of ``runs`` at ``theta`` (deg) and ``height`` (d_s):
+
+    (iii) the solid fraction of the centres on a kernel of half the largest grain (w = D_r / 2,
+    at least 1 d_s), which averages out the grain-scale layering of nu, stays within 0.05 of
+    0.8 over the central part; (iv) P follows the weight of the centres within 1 % in every
+    central bin, and sum tau / sum P is tan theta within 2 %; (vii) I_D / I_mono at equal
+    pressure (lib.rheology.collapse) with both flows on the consistent fields."""
+    at = {params.mixture_key(r.attrs["Dr"], r.attrs["Sr"]): r for _, r in consistent_runs(runs)
+          if float(r.attrs["theta"]) == theta and float(r.attrs["H"]) == height}
+    if not at:
+        return "No result with the consistent fields at this slope and height yet."
+    lines = ["| claim | measure | per flow (consistent fields) | verdict |", "|---|---|---|---|"]
+
+    def row(claim, measure, cells, verdicts):
+        ok = [v for v in verdicts.values()]
+        verdict = ("not measured" if not ok else "confirmed" if all(ok) else
+                   "refuted" if not any(ok) else "partly: fails for " + ", ".join(
+                       params.mixture_name(*k) for k, v in verdicts.items() if not v))
+        lines.append(f"| {claim} | {measure} | {'; '.join(cells) or '–'} | {verdict} |")
+
+    dens = {}
+    for k, r in at.items():
+        w = max(1.0, k[0] / 2)
+        pr = cg.consistent(r.profiles, w)
+        rho = cg.fields({q: getattr(pr.cg, q) for q in cg.SUMS},
+                        cg.kernel_weights(pr.cg.edges, pr.y, w))["rho"]
+        _, _, c = rheology.central_part(pr)
+        dens[k] = (w, float(rho[c].min()), float(rho[c].max()))
+    row("(iii) ν ≈ 0.8 across the layer", "solid fraction of the centres on a kernel of half "
+        "the largest grain: least and largest over the central part",
+        [f"{params.mixture_name(*k)} (w = {w:g}): {lo:.3f}–{hi:.3f}" for k, (w, lo, hi) in dens.items()],
+        {k: abs(lo - 0.8) <= 0.05 and abs(hi - 0.8) <= 0.05 for k, (_, lo, hi) in dens.items()})
+    wb = {k: claims.weight_balance(r.profiles, r.attrs["theta"]) for k, r in at.items()}
+    row("(iv) P and τ follow the weight (eq. 3)", "largest \\|P/P_w − 1\\| over the central part, "
+        "P_w the centres' weight on the same kernel; Στ/ΣP against tan θ",
+        [f"{params.mixture_name(*k)}: {v[0]:.4f}; {v[1]:.4f} vs {v[2]:.4f}" for k, v in wb.items()],
+        {k: v[0] <= 0.01 and abs(v[1] / v[2] - 1) < 0.02 for k, v in wb.items()})
+    mono = at.get((1.0, 0.0))
+    if mono is None:
+        row("(vii) I_𝒟 collapses on the quasi-monodisperse I where I does not",
+            "needs the quasi-monodisperse layer with the consistent fields at this slope", [], {})
+    else:
+        col = {k: rheology.collapse(r.profiles, k[0], mono.profiles) for k, r in at.items()
+               if k != (1.0, 0.0)}
+        row("(vii) I_𝒟 collapses on the quasi-monodisperse I where I does not",
+            "I_𝒟/I_mono and I/I_mono at equal pressure (central part), both consistent",
+            [f"{params.mixture_name(*k)}: {pm(c.I_D_ratio, c.I_D_ratio_err)}, "
+             f"{pm(c.I_ratio, c.I_ratio_err)}" for k, c in col.items()],
+            {k: abs(c.I_D_ratio - 1) <= max(2 * c.I_D_ratio_err, 0.15)
+             and abs(c.I_D_ratio - 1) < abs(c.I_ratio - 1) for k, c in col.items()})
+    return "\n".join(lines)

@@ -625,6 +625,7 @@ def blocks(dirs, cell=CELL_RESULTS, heights=HEIGHTS_RESULTS, figure_data=None):
         (STUDY, "balance"): locality_tables.balance_table(height_runs),
         (STUDY, "widths"): locality_tables.width_table(height_runs),
         (STUDY, "locality"): locality_tables.locality_table(height_pts),
+        (STUDY, "consistent-claims"): locality_tables.claims_rows(height_runs, THETA),
         (CLUSTER, "paper-estimate"): estimate_block(),
         (BENCHMARK, "replicas"): replica_tables.replica_table(runs),
         (BENCHMARK, "replica-diagnostics"): replica_tables.replica_diagnostics(runs),
