@@ -25,15 +25,19 @@ __all__ = ["WIDTHS", "consistent_runs", "points", "balance_table", "width_table"
 WIDTHS = (0.5, 1.0, 2.0, 4.0)
 
 
-def consistent_runs(runs):
-    """The usable steady runs of ``runs`` whose profiles carry the coarse-graining sums."""
+def consistent_runs(runs, steady=True):
+    """The runs of ``runs`` whose profiles carry the coarse-graining sums: the usable steady
+    ones, or with ``steady`` False every complete one (the balance holds in a slowly changing
+    flow too: a drift of v_x by 0.5 over 500 t0 moves P by less than 0.1 %)."""
     return [(f, r) for f, r in runs if r.profiles is not None and r.profiles.cg is not None
-            and not aggregate.why_unusable(r.attrs, True)]
+            and (not aggregate.why_unusable(r.attrs, True) if steady
+                 else r.attrs.get("status") == "complete")]
 
 
 def _label(r):
     a = r.attrs
-    return f"{params.mixture_name(a['Dr'], a['Sr'])}, H {a['H']:g}, {a['theta']:g}°"
+    return (f"{params.mixture_name(a['Dr'], a['Sr'])}, H {a['H']:g}, {a['theta']:g}°"
+            + ("" if a.get("steady") == "steady" else f" ({a.get('steady')})"))
 
 
 def balance(pr, theta):
@@ -60,7 +64,7 @@ def balance_table(runs):
     samples were averaged."""
     rows = ["| flow | samples | consistent: max \\|P/P_w − 1\\| | its error (median) | max z "
             "| mixed on the same run: max \\|P/P_w − 1\\| |", "|---|---|---|---|---|---|"]
-    for _, r in consistent_runs(runs):
+    for _, r in consistent_runs(runs, steady=False):
         pr, th = r.profiles, r.attrs["theta"]
         dev, err, z = balance(pr, th)
         _, _, c = rheology.central_part(pr)
@@ -79,7 +83,7 @@ def width_table(runs, widths=WIDTHS):
     with the kernel of each width in ``widths`` (d_s): a plateau is where they do not move."""
     head = " | ".join(f"w = {w:g}" for w in widths)
     rows = [f"| flow | quantity | {head} |", "|---|---|" + "---|" * len(widths)]
-    for _, r in consistent_runs(runs):
+    for _, r in consistent_runs(runs, steady=False):
         fp, dev = [], []
         for w in widths:
             pr = cg.consistent(r.profiles, w)
