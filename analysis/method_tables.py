@@ -1,4 +1,4 @@
-"""The friction-law methods compared (issue 11, section 2; docs/study.md): per mixture and
+"""The friction-law methods compared (docs/study.md): per mixture and
 method its fit, marginal cost, agreement with the slow ramp and with the steady runs, and
 the campaign's choice (lib.frictionmethods.choose). Markdown from the fitted points."""
 import math
@@ -77,7 +77,7 @@ def to_target(row):
 
 
 def methods_table(pts, fits, costs, z_steady):
-    """Markdown: the friction-law methods compared (issue 11, section 2) and the choice."""
+    """Markdown: the friction-law methods compared and the choice."""
     rows = method_rows(pts, fits, costs, z_steady)
     if not rows:
         return "No mixture has a ramp-measured law yet: the comparison is not measured."

@@ -47,7 +47,7 @@ HEIGHTS_RESULTS = os.path.join(ROOT, "campaigns", "results", "heights")
 #: the paper's mixtures (section 2): D_r x S_r
 PAPER_DR, PAPER_SR = (2, 3, 4, 6, 8), (0.25, 0.5, 0.75)
 THETA = 17.0
-#: issue 11's target for the whole paper (the mixtures' profiles and every law), core-hours
+#: the budget for the whole paper (the mixtures' profiles and every law), core-hours
 PAPER_TARGET_CORE_HOURS = 6.0
 #: the cost table's parts that are the paper itself (not comparisons, replicas, other starts)
 PAPER_PARTS = ("profiles", "friction laws")
@@ -531,7 +531,7 @@ def cost_table(runs, ramps):
                       f"{sum(len(parts[p]) for p in paper)} results) cost {wall:.2f} core-hours of "
                       f"wall time, {done:.2f} core-hours of work (each run's particle-steps at the "
                       f"unloaded rate, as `lib.batch.job_cost` counts them to the time it reached): "
-                      f"{done / PAPER_TARGET_CORE_HOURS:.1f} times the issue's target of "
+                      f"{done / PAPER_TARGET_CORE_HOURS:.1f} times the budget of "
                       f"{PAPER_TARGET_CORE_HOURS:g} core-hours."]
     # how far the cost model of --until and campaigns/estimate is from these jobs' wall time
     ratio = [float(run.attrs["wall_time"]) / batch.job_cost(params.defaults(run.attrs))[2]

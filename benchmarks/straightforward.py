@@ -3,7 +3,7 @@
     tools/yade -n -j 1 -x benchmarks/straightforward.py [theta=20 Sr=0 Dr=1 H=30 tEnd=1500
         tAvg=500 seed=1 out=runs/bench/straight.h5]
 
-The baseline of the speed benchmark (issue 4): the same physics as yade_scripts/chute.py
+The baseline of the speed benchmark: the same physics as yade_scripts/chute.py
 (disks, clumped rough bed, the calibrated viscoelastic law, kn = 1e5) but the common settings:
 dt = t_c/50 (t_c the small-small contact time), the collider's default verletDist (half the
 smallest radius), a PyRunner every 100 steps that copies the whole scene with Python loops,

@@ -14,7 +14,7 @@ its steady flow lies from a stiff, small-step, long-averaged reference of the sa
 
 A deviation is a bias only where it clearly exceeds its noise (``significant``: more than
 2 noise units). Cost is the run's wall time and particle-steps per second as recorded by
-chute.py; wall-time ratios are only meaningful between runs of one benchmark session.
+chute.py; wall-time ratios are only meaningful between runs of one benchmark sitting (the machine's load changes between sittings).
 """
 from __future__ import annotations
 
@@ -118,7 +118,7 @@ def sub_window(run, first, count):
     spread (so ``count`` >= 2), widened by lib.profiles.widen_errors over the sub-window; its
     time series keeps what precedes the sub-window's end, with ``t_avg_from`` at its start and
     nBlocks = ``count``. This measures the error of a
-    shorter averaging time on one long run (issue 4: error against tAvg).
+    shorter averaging time on one long run (the error against tAvg).
     """
     pr = run.profiles
     n_blocks = len(pr.blocks["nu"])

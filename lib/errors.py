@@ -22,7 +22,7 @@ __all__ = ["MODEL", "FLOOR", "honest", "honest_error", "honest_ratio_error", "pr
 #: relative floor per flow-summary quantity (names of lib.h5schema.SUMMARY); quantities not
 #: listed keep their widened block errors. Calibrated on the committed replicas
 #: (campaigns/replicas.table in campaigns/results/paper: the quasi-monodisperse layer, Dr 3 Sr 1/2
-#: and Dr 4 Sr 3/4 at 17 deg, four seeds each, sessions 6 and 7) by lib.replicas.calibrate;
+#: and Dr 4 Sr 3/4 at 17 deg, four seeds each) by lib.replicas.calibrate;
 #: docs/benchmark.md shows the numbers (and each scene left out of the calibration),
 #: tests/test_study_docs.py fails when these differ from what the committed replicas give.
 #: <I_D>, <I>, <mu*> need none: their replicas scatter as their errors say.

@@ -1,5 +1,5 @@
 """Three ways to measure a friction law mu* = phi + b I_D (paper, eq. 7), and which result
-belongs to which (issue 11, section 2).
+belongs to which.
 
 All three start from a committed steady flow of the mixture at the campaign's slope
 ``THETA0`` (its final configuration, ``init=``/``source=``) and span the same slopes up to
@@ -73,7 +73,7 @@ CAMPAIGN = "c"
 #: flowing but not steady by its cap, or no point (failed, stopped; also the cost kind of
 #: the runs that gave no point, unsteady ones included: :func:`marginal_cost`)
 STEADY, UNSTEADY, LOST = "steady", "unsteady", "lost"
-#: one-standard-error targets of a mixture's law (issue 11)
+#: one-standard-error targets of a mixture's law (what the study's claims need to tell mixtures apart)
 TARGET = {"phi_err": 0.005, "b_err": 0.08}
 
 #: what each method is; "top": THETA_TOP, or the highest slope where the mixture flows steadily
@@ -119,7 +119,7 @@ def law_slopes(start, lost=lambda theta: False):
     where the mixture flows steadily: SLOPES, up to the highest one it is steady at (the top,
     where the ramps go and b's down leg starts). Where a slope of SLOPES is lost, the midpoint
     between ``start`` and the highest steady slope (min(SLOPES) if none is) is added, so that
-    the law keeps two slopes besides its start (Dr 8 Sr 3/4, session 7: 21 deg unsteady, 18 deg
+    the law keeps two slopes besides its start (Dr 8 Sr 3/4: 21 deg unsteady, 18 deg
     added). Unsteady slopes stay in the list: their kept results are the measurement.
     """
     steady = [s for s in SLOPES if not lost(s)]
@@ -163,7 +163,7 @@ def below(source, source_params, run_name, steps=1):
     over most of that span; one point at 16 deg (I_D 0.02-0.06, where the mixture still
     flows) was projected to divide the phi and b errors of every short law by 1.5 to 4, at
     the cost of one law run where :func:`extensions` would cost 1 to 10 runs' worth. Measured
-    (sessions 12-13): it brought six of the eight short laws in (Dr 2 Sr 3/4 at 17 deg, Dr 8
+    on the committed laws: it brought six of the eight short laws in (Dr 2 Sr 3/4 at 17 deg, Dr 8
     Sr 1/2 and 1/4, Dr 2, 4 and 6 Sr 1/4); Dr 6 Sr 1/2 and Dr 8 Sr 3/4 gave noisier points
     than projected (slow, fluctuating flows near their stop) and went on to extensions. Where the mixture stops
     there, the run is lost and the extensions follow."""
@@ -248,7 +248,7 @@ def extension(path, attrs, run_name, factor):
     result ended in), rounded up to EXTEND_STEP. Never shorter than its point, it is a second
     window as long that also tests the point's error bar, and one that spans the slow swings
     a short one would sample a phase of (Dr 8 Sr 1/4 at 17 deg: v_x fell 6 % over the first
-    200 t0, session 12). Named after the result with '-extended'; ``path`` as the job will
+    200 t0). Named after the result with '-extended'; ``path`` as the job will
     name it (relative to the repository)."""
     averaged = float(attrs["t_reached"]) - float(attrs["t_avg_from"])
     if not (factor > 1.0 and averaged > 0.0):

@@ -125,7 +125,7 @@ def test_a_continuation_takes_the_row_of_a_run_not_steady_and_a_longer_cell_is_c
     work = one * (2000 + 700 + 1500 + 1300) / 3600
     assert (f"(the parts *profiles* and *friction laws*: 4 results) cost 0.58 core-hours of "
             f"wall time, {work:.2f} core-hours of work") in cost
-    assert f"{work / study_docs.PAPER_TARGET_CORE_HOURS:.1f} times the issue's target" in cost
+    assert f"{work / study_docs.PAPER_TARGET_CORE_HOURS:.1f} times the budget of" in cost
     # a run in the longer cell not steady by its cap is listed with the others, its L said
     write(tmp_path / "c2" / "slow.h5", L=100.0, steady="not steady", t_steady=float("nan"))
     gen = study_docs.blocks([str(tmp_path / "p")], cell=str(tmp_path / "c2"))
