@@ -142,10 +142,12 @@ def widen_errors(profiles, t, vx_mean):
 PACK_TIME = 1.0
 
 
-def frames_per_pack(sample_every):
+def frames_per_pack(sample_every, window, n_blocks):
     """Frames summed into one stored pack for samples every ``sample_every`` t0: a pack spans
-    about :data:`PACK_TIME`, far shorter than any averaging block (windows last hundreds of t0)."""
-    return max(1, int(round(PACK_TIME / sample_every)))
+    about :data:`PACK_TIME`, but the shortest averaging ``window`` (t0) keeps at least four
+    packs in each of its ``n_blocks`` blocks (a window starts and ends on packs)."""
+    fit = int(window / (sample_every * n_blocks * 4))
+    return max(1, min(int(round(PACK_TIME / sample_every)), fit))
 
 
 #: profiles kept per block (Profiles.blocks)

@@ -177,4 +177,6 @@ def test_packs_of_frames_keep_the_averages_and_bound_the_memory():
     back = ProfileAccumulator.from_state(accs[1].state())
     assert back.pack == 5 and back.counts == [5, 5, 5, 5]
     from lib.profiles import frames_per_pack
-    assert frames_per_pack(0.5) == 2 and frames_per_pack(0.2) == 5 and frames_per_pack(3.0) == 1
+    assert frames_per_pack(0.5, 100, 10) == 2 and frames_per_pack(0.2, 100, 10) == 5
+    assert frames_per_pack(3.0, 100, 10) == 1
+    assert frames_per_pack(0.1, 2, 10) == 1           # a 2 t0 window keeps one frame a pack

@@ -55,7 +55,7 @@ class Chute:
         self.p, self.cal, self.cell, self.meta = p, cal, cell, meta
         self.ids, self.large = state.grain_ids()
         self.acc = ProfileAccumulator(scene.profile_edges(p), cg_width=cg.WIDTH,
-                                      pack=frames_per_pack(p["sampleEvery"]))
+                                      pack=frames_per_pack(p["sampleEvery"], p["tAvg"], p["nBlocks"]))
         self.series = {name: [] for name in h5schema.TIMESERIES}
         self.policy = RunPolicy(p)
         self.failure = None
