@@ -41,20 +41,23 @@ def _label(r):
 
 
 def balance(pr, theta):
-    """Over the central part: (largest |P/P_w - 1|, median block error of P/P_w - 1, largest
-    |P - P_w| in its block errors) of profiles ``pr`` (lib.rheology.weight_load's P_w)."""
-    _, _, c = rheology.central_part(pr)
+    """Over the central bins where the balance is checked (lib.rheology.balance_bins):
+    (largest |P/P_w - 1|, median block error of
+    P/P_w - 1, largest |P - P_w| in its block errors, bins left out) of profiles ``pr``
+    (lib.rheology.weight_load's P_w)."""
+    _, _, central = rheology.central_part(pr)
+    c = rheology.balance_bins(pr)
     p, _ = rheology.pressure_shear(pr.sigma)
     pw, _ = rheology.weight_load(pr, theta)
     if not c.any():
-        return math.nan, math.nan, math.nan
+        return math.nan, math.nan, math.nan, int(central.sum())
     n_b = len(pr.blocks["nu"])
     d = np.array([rheology.pressure_shear(pr.blocks["sigma"][i])[0]
                   - rheology.weight_load(pr, theta, i)[0] for i in range(n_b)])
     err = stats.block_error(list(d)) * pr.err_factor
     rel = p[c] / pw[c] - 1
     return (float(np.max(np.abs(rel))), float(np.median(err[c] / pw[c])),
-            float(np.max(np.abs((p - pw)[c] / err[c]))))
+            float(np.max(np.abs((p - pw)[c] / err[c]))), int((central & ~c).sum()))
 
 
 def balance_table(runs):
@@ -66,7 +69,7 @@ def balance_table(runs):
             "| mixed on the same run: max \\|P/P_w − 1\\| |", "|---|---|---|---|---|---|"]
     for _, r in consistent_runs(runs, steady=False):
         pr, th = r.profiles, r.attrs["theta"]
-        dev, err, z = balance(pr, th)
+        dev, err, z, _ = balance(pr, th)
         _, _, c = rheology.central_part(pr)
         p, _ = rheology.pressure_shear(pr.sigma)
         mixed_w, _ = rheology.weight_above(pr.edges, pr.nu, th)
@@ -89,7 +92,8 @@ def width_table(runs, widths=WIDTHS):
             pr = cg.consistent(r.profiles, w)
             s = summary.flow_summary(dataclasses.replace(r, profiles=pr, summary=None))
             fp.append(pm(s["I_D"], s["I_D_err"]))
-            dev.append(f"{balance(pr, r.attrs['theta'])[0]:.3f}")
+            b = balance(pr, r.attrs["theta"])
+            dev.append(f"{b[0]:.3f}" + (f" ({b[3]} bins reach the bed)" if b[3] else ""))
         rows.append(f"| {_label(r)} | ⟨I_𝒟⟩ | {' | '.join(fp)} |")
         rows.append(f"| | max \\|P/P_w − 1\\| | {' | '.join(dev)} |")
     if len(rows) == 2:

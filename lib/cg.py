@@ -40,9 +40,10 @@ import dataclasses
 import numpy as np
 
 from . import slabs, stats
+from .scene import BED_Y
 
 __all__ = ["BIN", "WIDTH", "BOTTOM", "CUT", "SUMS", "CGSums", "fine_edges", "frame_sums", "mean_sums",
-           "kernel_weights", "fields", "consistent"]
+           "kernel_weights", "clears_bed", "fields", "consistent"]
 
 #: width of the fine slabs the run sums over (d_s): a quarter of a small grain
 BIN = 0.25
@@ -145,6 +146,13 @@ def kernel_weights(edges, y, width):
     g = np.where(np.abs(u) <= CUT, np.exp(-0.5 * u ** 2), 0.0)
     s = g.sum(axis=1, keepdims=True)
     return np.divide(g, s, out=np.zeros_like(g), where=s > 0)
+
+
+def clears_bed(y, width):
+    """(n,) bool: whether the kernel of ``width`` (d_s) centred at each y lies wholly above the
+    bed disks' centres (lib.scene.BED_Y), where the balance P = g cos(theta) W is exact; a
+    kernel that reaches them also sees part of the bed's support."""
+    return np.asarray(y, float) - CUT * width - BIN / 2 >= BED_Y - 1e-12
 
 
 def fields(sums, weights):

@@ -73,11 +73,11 @@ def _mostly_ordered(kind):
 
 
 def weight_balance(pr, theta_deg, margin=5.0):
-    """Claim (iv), eq. (3): (largest |P/P_weight - 1| over the central part, sum tau / sum P
-    there, tan theta). P_weight is lib.rheology.weight_load's: the weight of the centres on the
+    """Claim (iv), eq. (3): (largest |P/P_weight - 1| over the central part
+    (lib.rheology.balance_bins), sum tau / sum P there, tan theta). P_weight is lib.rheology.weight_load's: the weight of the centres on the
     stresses' own kernel (consistent fields), or rho g cos(theta) times the integral of nu above
     (results recorded without them)."""
-    _, _, central = rheology.central_part(pr, margin)
+    central = rheology.balance_bins(pr, margin)
     p, tau = rheology.pressure_shear(pr.sigma)
     pw, _ = rheology.weight_load(pr, theta_deg)
     if not central.any():

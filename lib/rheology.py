@@ -18,7 +18,7 @@ import numpy as np
 from . import stats
 
 __all__ = ["mean_diameter", "weight_above", "weight_load", "flow_height", "shear_rate", "pressure_shear",
-           "inertial_number", "local_rheology", "FlowPoint", "central_part", "flow_point",
+           "inertial_number", "local_rheology", "FlowPoint", "central_part", "balance_bins", "flow_point",
            "block_points",
            "Collapse", "mono_inertial_at", "ratios_to_mono", "collapse", "Balance",
            "momentum_balance"]
@@ -168,6 +168,18 @@ def central_part(profiles, margin=5.0):
     y = profiles.y
     central = (y >= margin) & (y <= h - margin) if np.isfinite(h) else np.zeros(len(y), bool)
     return h, nu_bulk, central
+
+
+def balance_bins(profiles, margin=5.0):
+    """(n,) bool: the bins of :func:`central_part` where eq. (3) is checked bin by bin. With
+    consistent fields (``profiles.weight``), those whose kernel clears the bed disks' centres
+    (lib.cg.clears_bed: there the balance is exact; a kernel reaching the bed also sees part of
+    its support); all central bins otherwise."""
+    _, _, central = central_part(profiles, margin)
+    if profiles.weight is None:
+        return central
+    from .cg import clears_bed
+    return central & clears_bed(profiles.y, profiles.cg_width)
 
 
 def _central_means(y, central, dr, nu, nu_s, nu_l, vx, sigma):

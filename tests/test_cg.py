@@ -43,7 +43,7 @@ def test_a_pile_at_rest_balances_the_weight_of_its_centres_in_every_bin(width):
     pr = acc.result(n_blocks=2, trim=False)
     p, tau = rheology.pressure_shear(pr.sigma)
     p_w, tau_w = rheology.weight_load(pr, theta)
-    clear = pr.y - cg.CUT * width - cg.BIN / 2 >= BED_Y      # kernels that clear the bed centres
+    clear = cg.clears_bed(pr.y, width)                      # kernels above the bed centres
     assert clear.sum() >= 8
     np.testing.assert_allclose(p[clear], p_w[clear], rtol=1e-12, atol=1e-12)
     # the branch's shear -sigma_xy balances sin(theta) W; the columns carry no torque balance, so
@@ -100,7 +100,7 @@ def test_contact_stress_is_the_net_force_on_the_bodies_above():
     share = np.clip((bodies[:, 1][:, None] - fine[None, :-1]) / cg.BIN, 0.0, 1.0)
     b_k = share @ g.T                                        # (bodies, n): B_k(y_i)
     expect = np.einsum("ia,ik->ka", net, b_k) / length
-    clear = y_k - cg.CUT * 0.75 - cg.BIN / 2 >= BED_Y
+    clear = cg.clears_bed(y_k, 0.75)
     np.testing.assert_allclose(con[clear, :, 1], expect[clear], atol=1e-12)
 
 
