@@ -2,6 +2,8 @@
 
 In a steady uniform flow the time-averaged stress must carry the weight of the material above:
 P = rho g cos(theta) int_y nu dy' and tau = rho g sin(theta) int_y nu dy', so mu* = tan(theta).
+With the consistent coarse-graining (lib.cg) the weight is that of the centres on the stresses'
+own kernel (lib.rheology.weight_load), exact bin by bin up to sampling noise.
 This checks the kinetic and the contact parts of the stress together, and the sign of tau
 (tau = -sigma_xy, lib.rheology.pressure_shear). Instantaneous contact stresses fluctuate
 strongly and the whole profile moves together, so comparisons are made in block-averaging
@@ -17,7 +19,7 @@ standard errors (widened for the flow's correlation, lib.profiles.widen_errors).
 import numpy as np
 import pytest
 
-from lib import h5schema, rheology
+from lib import cg, h5schema, rheology
 from tests.conftest import run_yade
 
 pytestmark = pytest.mark.yade
@@ -39,22 +41,26 @@ def test_short_flow_stress_carries_the_weight_and_would_catch_a_wrong_stress(tmp
     top = inside & (pr.y >= h / 2)                   # where the kinetic part is largest
     assert inside.sum() >= 8 and top.sum() >= 3
     assert np.all(np.diff(pr.vx[inside]) > 0)       # sheared, faster towards the surface
-    # bin by bin (eq. 3), within Z standard errors
+    # bin by bin (eq. 3), within Z standard errors, where the consistent fields' kernel clears
+    # the bed (below, it also sees part of the bed's support: lib.rheology.balance_bins)
+    assert pr.weight is not None
+    exact = inside & cg.clears_bed(pr.y, pr.cg_width)
+    assert exact.sum() >= 5
     p, tau = rheology.pressure_shear(pr.sigma)
-    p_w, tau_w = rheology.weight_above(pr.edges, pr.nu, theta)
+    p_w, tau_w = rheology.weight_load(pr, theta)
     p_err = pr.sigma_err[:, 1, 1]
     tau_err = np.hypot(pr.sigma_err[:, 0, 1], pr.sigma_err[:, 1, 0]) / 2
-    assert np.all(np.abs(p - p_w)[inside] <= Z * p_err[inside])
-    assert np.all(np.abs(tau - tau_w)[inside] <= Z * tau_err[inside])
+    assert np.all(np.abs(p - p_w)[exact] <= Z * p_err[exact])
+    assert np.all(np.abs(tau - tau_w)[exact] <= Z * tau_err[exact])
     # averaged over bins, with the errors of that average from the blocks
-    bal = rheology.momentum_balance(pr, theta, inside)
+    bal = rheology.momentum_balance(pr, theta, exact)
     assert abs(bal.dP) <= Z * bal.dP_err and abs(bal.dtau) <= Z * bal.dtau_err
     assert rheology.momentum_balance(pr, theta, top).dP == pytest.approx(0.0, abs=Z * bal.dP_err)
     # the same checks fail on a wrong stress: without its kinetic part, or with tau = +sigma_xy
     no_kin = rheology.momentum_balance(pr, theta, top, sigma=pr.sigma - pr.sigma_kin)
     assert no_kin.dP < -Z * no_kin.dP_err
     flipped = pr.sigma * np.array([[1, -1], [-1, 1]])
-    wrong_sign = rheology.momentum_balance(pr, theta, inside, sigma=flipped)
+    wrong_sign = rheology.momentum_balance(pr, theta, exact, sigma=flipped)
     assert wrong_sign.dtau < -Z * wrong_sign.dtau_err
 
 
@@ -69,8 +75,8 @@ def test_steady_flow_stress_carries_the_weight(tmp_path):
     run = h5schema.read_run(out)
     pr = run.profiles
     p, tau = rheology.pressure_shear(pr.sigma)
-    p_w, tau_w = rheology.weight_above(pr.edges, pr.nu, FLOW["theta"])
-    bulk = (pr.y > 1) & (pr.y < run.attrs["H_measured"] - 2)
+    p_w, tau_w = rheology.weight_load(pr, FLOW["theta"])
+    bulk = (pr.y > 1) & (pr.y < run.attrs["H_measured"] - 2) & cg.clears_bed(pr.y, pr.cg_width)
     tol_p = np.maximum(0.02 * p_w, 3 * pr.sigma_err[:, 1, 1])
     assert np.all(np.abs(p - p_w)[bulk] <= tol_p[bulk])
     tol_t = np.maximum(0.02 * tau_w, 3 * np.hypot(pr.sigma_err[:, 0, 1], pr.sigma_err[:, 1, 0]) / 2)
