@@ -25,11 +25,13 @@ import numpy as np
 
 from .params import SPEC
 from .profiles import Profiles, widen_errors
+from .frames import Frames
 from .scene import Bed, Grains, Start
 
 __all__ = ["SCHEMA_VERSION", "READABLE_VERSIONS", "SUMMARY", "FINAL", "DATASETS", "DERIVED", "TIMESERIES", "Run", "write_run", "read_run", "read_attrs",
            "write_table", "read_table", "result_stem", "final_scene", "checkpoint_sidecar",
-           "RAMP_DATASETS", "write_ramp", "read_ramp", "read_final"]
+           "RAMP_DATASETS", "write_ramp", "read_ramp", "read_final", "FRAMES", "read_frames",
+           "has_frames"]
 
 SCHEMA_VERSION = 2
 #: versions :func:`read_run` reads (1: no /summary, no /final)
@@ -121,6 +123,20 @@ FINAL = {
     "final/ly": ("", "d_s", "height of the periodic cell"),
 }
 
+#: frames of a run with framesEvery > 0 (lib.frames): F frames of N grains, float32, chunked
+#: and gzip-compressed; absent without frames (analysis/movie.py, analysis/export_vtk.py)
+FRAMES = {
+    "frames/t": ("F", "t0", "time of each frame"),
+    "frames/pos": ("F,N,2", "d_s", "grain centres (x wrapped into [0, L), y above the bed reference)"),
+    "frames/vel": ("F,N,2", "sqrt(g d_s)", "grain velocities (v_x, v_y)"),
+    "frames/omega": ("F,N", "1/t0", "grain spins about z"),
+    "frames/radius": ("N", "d_s", "grain radii (the same in every frame)"),
+    "frames/large": ("N", "1", "1 for a large grain, 0 for a small one"),
+    "frames/bed_x": ("n_bed", "d_s", "bed disk centres along x (on y = -1/2)"),
+    "frames/bed_d": ("n_bed", "d_s", "bed disk diameters"),
+    "frames/length": ("", "d_s", "period L of the cell along x"),
+}
+
 #: ramp datasets renamed since schema 1 (one name per quantity): new path -> old path
 _RAMP_RENAMED = {"ramp/mu_star": "ramp/mu", "ramp/mu_star_err": "ramp/mu_err",
                  "ramp/D_central": "ramp/D", "ramp/H_measured": "ramp/H"}
@@ -176,6 +192,7 @@ class Run:
     timeseries: dict
     summary: dict | None = None     # SUMMARY name -> value (lib.summary), None in schema 1
     final: Start | None = None      # the final configuration, None in schema 1 or if failed
+    frames: Frames | None = None    # written when given; read_run leaves it None (read_frames)
 
 
 @contextlib.contextmanager
@@ -287,6 +304,8 @@ def write_run(path, run: Run, overwrite=False):
                 ds.attrs["units"], ds.attrs["meaning"] = unit, meaning
         if run.final is not None:
             _write_final(f, run.final)
+        if run.frames is not None:
+            _write_frames(f, run.frames)
 
 
 def _write_final(f, start: Start):
@@ -302,6 +321,49 @@ def _write_final(f, start: Start):
             raise ValueError(f"{key} has shape {a.shape}, schema says {want}")
         ds = f.create_dataset(key, data=a, **_packed(a))
         ds.attrs["units"], ds.attrs["meaning"] = unit, meaning
+
+
+def _write_frames(f, fr: Frames):
+    """/frames: per-frame arrays as float32 in chunks of whole frames (about 256 kB each, so a
+    reader of one frame decompresses few others), gzip with byte shuffling."""
+    arrays = {"frames/t": np.asarray(fr.t, float), "frames/pos": fr.pos, "frames/vel": fr.vel,
+              "frames/omega": fr.omega, "frames/radius": fr.radius,
+              "frames/large": np.asarray(fr.large, np.int8), "frames/bed_x": fr.bed_x,
+              "frames/bed_d": fr.bed_d, "frames/length": float(fr.length)}
+    n_f, n = fr.n_frames, len(fr.radius)
+    for key, (shape, unit, meaning) in FRAMES.items():
+        a = np.asarray(arrays[key])
+        if key in ("frames/pos", "frames/vel", "frames/omega", "frames/radius"):
+            a = a.astype(np.float32)
+        want = tuple({"F": n_f, "N": n, "n_bed": len(fr.bed_x)}.get(s) or int(s)
+                     for s in shape.split(",") if s)
+        if a.shape != want:
+            raise ValueError(f"{key} has shape {a.shape}, schema says {want}")
+        kw = _packed(a)
+        if a.ndim >= 2 and n_f:
+            per_frame = max(a[0].nbytes, 1)
+            kw["chunks"] = (int(min(n_f, max(1, (256 << 10) // per_frame))),) + a.shape[1:]
+        ds = f.create_dataset(key, data=a, **kw)
+        ds.attrs["units"], ds.attrs["meaning"] = unit, meaning
+
+
+def has_frames(path) -> bool:
+    """Whether the chute result ``path`` holds frames (/frames)."""
+    with h5py.File(path, "r") as f:
+        return "frames" in f
+
+
+def read_frames(path, every=1) -> Frames | None:
+    """The frames stored in a chute result (every ``every``-th one), or None if it has none."""
+    with h5py.File(path, "r") as f:
+        if "frames" not in f:
+            return None
+        g = f["frames"]
+        pick = slice(None, None, int(every))
+        return Frames(t=g["t"][pick], pos=g["pos"][pick], vel=g["vel"][pick],
+                      omega=g["omega"][pick], radius=g["radius"][()],
+                      large=g["large"][()].astype(bool), length=float(g["length"][()]),
+                      bed_x=g["bed_x"][()], bed_d=g["bed_d"][()])
 
 
 def _packed(a):
@@ -440,5 +502,7 @@ __doc__ += "\n".join(f"    /{k}  ({s}) [{u}]  {m}" for k, (s, u, m) in DATASETS.
 __doc__ += "\n\nSchema 2 adds the flow summary (scalars) and the final configuration:\n"
 __doc__ += "\n".join(f"    /summary/{k}  [{u}]  {m}" for k, (u, m) in SUMMARY.items())
 __doc__ += "\n" + "\n".join(f"    /{k}  ({s}) [{u}]  {m}" for k, (s, u, m) in FINAL.items())
+__doc__ += "\n\nA run with framesEvery > 0 holds its frames (float32, chunked, compressed):\n"
+__doc__ += "\n".join(f"    /{k}  ({s}) [{u}]  {m}" for k, (s, u, m) in FRAMES.items())
 __doc__ += "\n\nA theta-ramp file (root attribute kind = 'theta ramp') holds instead:\n"
 __doc__ += "\n".join(f"    /{k}  ({s}) [{u}]  {m}" for k, (s, u, m) in RAMP_DATASETS.items())

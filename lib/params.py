@@ -17,6 +17,8 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from .frames import check_every
+
 __all__ = ["Param", "SPEC", "ParamError", "defaults", "parse_cli", "validate", "markdown_table",
            "default_out", "mixture_name", "check_init", "main_job_start", "GRAIN_DEFINING", "RAMP_SPEC",
            "validate_ramp"]
@@ -141,6 +143,9 @@ SPEC: tuple[Param, ...] = (
     Param("overwrite", 0, "1", None, None, "1: replace an existing result file", kind=bool),
     Param("saveScene", 0, "1", None, None, "1: also keep the final YADE scene <out stem>.final.yade.gz "
           "(yade_scripts/inspect_scene.py); init= and ramps start from the result's /final", kind=bool),
+    Param("framesEvery", 0.0, "t0", 0.0, None, "0: no frames; else store the grains' positions, "
+          "velocities and spins this often in the result (/frames; a multiple of sampleEvery; "
+          "analysis/movie.py, analysis/export_vtk.py)"),
 )
 
 #: Parameters of a theta-ramp run (yade_scripts/ramp.py), which continues a chute run's final
@@ -259,6 +264,9 @@ def validate(values: dict) -> dict:
                              f"flowing state instead: give one of them")
     if p["layered"] and p["graded"]:
         raise ParamError("layered=1 and graded=1 are two different starts: give one of them")
+    frames_problem = check_every(p["framesEvery"], p["sampleEvery"])
+    if frames_problem:
+        raise ParamError(frames_problem)
     if p["overlapMax"] <= p["overlapWarn"]:
         raise ParamError(f"overlapMax={p['overlapMax']} must exceed overlapWarn={p['overlapWarn']}")
     d_max = p["Dr"] * (1 + p["poly"]) if p["Sr"] > 0 else 1 + p["poly"]
@@ -282,7 +290,8 @@ def markdown_table(spec=SPEC) -> str:
 
 
 #: parameters that do not change a run's result, left out of its default file name
-BOOKKEEPING = ("out", "resume", "overwrite", "ckptEvery", "progressEvery", "timing", "saveScene")
+BOOKKEEPING = ("out", "resume", "overwrite", "ckptEvery", "progressEvery", "timing", "saveScene",
+               "framesEvery")
 _ALWAYS = ("Dr", "Sr", "theta", "H", "seed")
 
 

@@ -33,6 +33,7 @@ import zlib
 import numpy as np
 
 from . import aggregate, batch, contact, h5schema, inputs, params, rheology, summary
+from .frames import FrameRecorder
 from .profiles import ProfileAccumulator, widen_errors
 
 __all__ = ["checked_params", "check_out", "existing", "start_of_init", "InitStart",
@@ -163,6 +164,12 @@ class Saved:
 
     def series(self) -> dict:
         return {k: list(self.arrays[f"ts_{k}"]) for k in h5schema.TIMESERIES}
+
+    def frames(self, every, sample_every) -> FrameRecorder:
+        """The run's frames so far (arrays ``fr_*``; none in a run without frames), taking
+        frames every ``every`` (t0) from here on."""
+        return FrameRecorder.from_state(every, sample_every, {
+            k[3:]: v for k, v in self.arrays.items() if k.startswith("fr_")})
 
 
 class Checkpoints:
@@ -348,8 +355,9 @@ class Clock:
     steps_session: int
 
 
-def assemble(p, meta, cal, policy, series, acc, large, status, clock, final, versions):
-    """The h5schema.Run of a finished run.
+def assemble(p, meta, cal, policy, series, acc, large, status, clock, final, versions,
+             frames=None):
+    """The h5schema.Run of a finished run (with ``frames``, a lib.frames.Frames or None).
 
     p : validated parameters; meta : dict (N_bed, nu_deposit; init_theta, deposit_theta with
     init=) of the scene; cal : lib.contact.Calibration; policy : lib.runpolicy.RunPolicy;
@@ -385,7 +393,7 @@ def assemble(p, meta, cal, policy, series, acc, large, status, clock, final, ver
         particle_steps_per_s=(len(large) * clock.steps_session / clock.wall_session
                               if clock.wall_session > 0 else math.nan),
         rigid_limit=policy.rigid_limit(), **versions)
-    run = h5schema.Run(attrs=attrs, profiles=profiles, timeseries=ts, final=final)
+    run = h5schema.Run(attrs=attrs, profiles=profiles, timeseries=ts, final=final, frames=frames)
     run.summary = dict(summary.flow_summary(run), error_model=summary.ERROR_MODEL)
     return run
 
@@ -400,6 +408,8 @@ def result_bytes(run):
     if run.final is not None:
         f = run.final
         arrays += [f.grains.pos, f.grains.d, f.vel, f.omega, f.bed.x, f.bed.d]
+    if run.frames is not None:
+        arrays += [run.frames.t, run.frames.pos, run.frames.vel, run.frames.omega]
     return int(sum(np.asarray(a).nbytes for a in arrays) * 1.1) + (1 << 20)
 
 

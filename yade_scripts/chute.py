@@ -29,6 +29,7 @@ from yade import O, PyRunner, utils  # noqa: E402
 from yade.config import version as yade_version  # noqa: E402
 
 from lib import h5schema, monitor, params, runfiles, scene  # noqa: E402
+from lib.frames import FrameRecorder  # noqa: E402
 from lib.runcontrol import hold_lock, release_all, stop_on_signal  # noqa: E402
 from lib.runpolicy import RunPolicy  # noqa: E402
 from lib.profiles import ProfileAccumulator  # noqa: E402
@@ -56,6 +57,7 @@ class Chute:
         self.ids, self.large = state.grain_ids()
         self.acc = ProfileAccumulator(scene.profile_edges(p))
         self.series = {name: [] for name in h5schema.TIMESERIES}
+        self.frames = FrameRecorder(p["framesEvery"], p["sampleEvery"])   # none if 0
         self.policy = RunPolicy(p)
         self.failure = None
         self.wall_before = 0.0          # wall time of earlier sessions (resumed runs)
@@ -67,6 +69,7 @@ class Chute:
         """Continue from a lib.runfiles.Saved checkpoint (its scene already loaded); True if
         it holds a finished run (its result only remains to be written)."""
         self.acc, self.series = saved.accumulator(), saved.series()
+        self.frames = saved.frames(self.p["framesEvery"], self.p["sampleEvery"])
         self.wall_before = saved.info["wall"]
         self.policy = RunPolicy(self.p, **{k: saved.info.get(k, v)
                                            for k, v in self.policy.state().items()})
@@ -90,6 +93,8 @@ class Chute:
             return
         if self.policy.keeps_frame(snap.t):
             self.acc.add(snap)
+        if self.frames.due(snap.t):
+            self.frames.add(snap)
 
     def check(self):
         for event in self.policy.check(self.series, O.time, lambda t_from: runfiles.i_d_from(
@@ -134,7 +139,8 @@ class Chute:
         info = dict(p=self.p, meta=self.meta, cell=self.cell.__dict__, wall=wall, iter=O.iter,
                     t=O.time, scene=name, finished=finished, **self.policy.state())
         ckpts.commit(info, {**{f"acc_{k}": v for k, v in self.acc.state().items()},
-                            **{f"ts_{k}": np.asarray(v, float) for k, v in self.series.items()}},
+                            **{f"ts_{k}": np.asarray(v, float) for k, v in self.series.items()},
+                            **{f"fr_{k}": v for k, v in self.frames.state().items()}},
                      save_scene=state.save_scene)
         print(f"checkpoint at t={O.time:.5g} -> {name}", flush=True)
 
@@ -144,7 +150,8 @@ class Chute:
         return runfiles.assemble(
             self.p, self.meta, self.cal, self.policy, self.series, self.acc, self.large, status,
             clock, state.read_start() if status == "complete" else None,
-            dict(yade_version=str(yade_version), git_commit=runfiles.git_commit(ROOT)))
+            dict(yade_version=str(yade_version), git_commit=runfiles.git_commit(ROOT)),
+            frames=self.frames.result(*state.read_bed().T) if len(self.frames) else None)
 
 
 def main(argv):

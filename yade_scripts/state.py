@@ -91,13 +91,19 @@ def start_from_scene(path):
     return read_start()
 
 
+def read_bed():
+    """(n_bed, 2) array of the bed disks (x centre wrapped into the cell, diameter), d_s,
+    sorted along x."""
+    return np.array(sorted((b.state.pos[0] % O.cell.size[0], 2 * b.shape.radius)
+                           for b in O.bodies
+                           if b is not None and b.groupMask == BED and b.isClumpMember))
+
+
 def read_start():
     """The current scene's grains (with velocities) and bed as a lib.scene.Start, for a run that
     continues from this state (``init``). Grains in id order, bed disks sorted along x."""
     ids, large = grain_ids()
     snap = read_state(ids, large)
-    bed = sorted((b.state.pos[0] % O.cell.size[0], 2 * b.shape.radius) for b in O.bodies
-                 if b is not None and b.groupMask == BED and b.isClumpMember)
-    bed = np.array(bed)
+    bed = read_bed()
     return Start(grains=Grains(d=2 * snap.radius, large=large, pos=snap.pos), vel=snap.vel,
                  omega=snap.omega, bed=Bed(x=bed[:, 0], d=bed[:, 1]), ly=float(O.cell.size[1]))
