@@ -8,7 +8,7 @@ import numpy as np
 
 from .profiles import Snapshot
 
-__all__ = ["frame_scalars", "health_problem", "progress_line"]
+__all__ = ["frame_scalars", "health_problem", "progress_line", "eta_text"]
 
 
 def frame_scalars(snap: Snapshot):
@@ -77,14 +77,32 @@ def _duration(seconds):
     return f"{h}h{m:02d}m{s:02d}s" if h else f"{m}m{s:02d}s"
 
 
-def progress_line(t, t_end, wall, t_start, vx_mean, max_overlap):
-    """One progress line: simulated time, % done, wall time, ETA, mean v_x, max overlap.
+def eta_text(t, t_end, wall, t_start, t_stop=None, cap=False):
+    """The ETA of a progress line: the wall time left at this session's rate, with what it
+    aims at: ``(tEnd)``, the run's fixed end; ``(cap)``, tEnd as a bound when the run stops on
+    its precision rule (``cap``); and, before it, ``(precision)`` for ``t_stop`` (t0), the
+    end the rule leads to (lib.runpolicy.RunPolicy.expected_end), once it is known:
+    ``ETA 12m00s (precision) / 1h26m51s (cap)``."""
+    rate = (t - t_start) / wall if wall > 0 else 0.0
 
-    ``t_start`` is the simulated time at which this session's wall clock started (resumed runs).
+    def left(t_to):
+        eta = (t_to - t) / rate if rate > 0 else float("nan")
+        return _duration(max(eta, 0.0)) if np.isfinite(eta) else "?"
+    end = f"{left(t_end)} ({'cap' if cap else 'tEnd'})"
+    if t_stop is not None and t_stop < t_end:
+        return f"ETA {left(t_stop)} (precision) / {end}"
+    return f"ETA {end}"
+
+
+def progress_line(t, t_end, wall, t_start, vx_mean, max_overlap, t_stop=None, cap=False):
+    """One progress line: simulated time, % done (of tEnd), wall time, ETA (:func:`eta_text`),
+    mean v_x, max overlap.
+
+    ``t_start`` is the simulated time at which this session's wall clock started (resumed runs);
+    ``t_stop`` (t0) the expected end of a run that stops on its precision rule, ``cap`` whether
+    tEnd is only its bound.
     """
     done = t / t_end
-    rate = (t - t_start) / wall if wall > 0 else 0.0
-    eta = (t_end - t) / rate if rate > 0 else float("nan")
-    eta_s = _duration(eta) if np.isfinite(eta) else "?"
-    return (f"t={t:.5g}/{t_end:g} ({100 * done:5.1f}%) wall {_duration(wall)} ETA {eta_s} "
+    return (f"t={t:.5g}/{t_end:g} ({100 * done:5.1f}%) wall {_duration(wall)} "
+            f"{eta_text(t, t_end, wall, t_start, t_stop, cap)} "
             f"vx_mean={vx_mean:.4g} max_overlap={max_overlap:.3g}")

@@ -37,7 +37,7 @@ import numpy as np
 from . import errors
 from . import steady as steady_state
 
-__all__ = ["Event", "RunPolicy", "EVENT_KINDS"]
+__all__ = ["Event", "RunPolicy", "EVENT_KINDS", "projected_end"]
 
 #: what :meth:`RunPolicy.check` may report
 EVENT_KINDS = ("lost", "stopped", "steady", "drop_before", "precision", "overlap")
@@ -56,6 +56,24 @@ class Event:
     message: str = ""
 
 
+def projected_end(t_from, t_at, rel_err, precision, t_least, t_cap):
+    """Expected end (t0) of a run that averages from ``t_from`` until <I_D> is known to
+    ``precision``, from the relative standard error ``rel_err`` it had at ``t_at`` (t0).
+
+    A block error of a time average falls as 1/sqrt(averaging time) (and <I_D> has no error
+    floor, lib.errors.FLOOR), so the precision is reached after (t_at - t_from) (rel_err /
+    precision)^2 of averaging; not before ``t_least`` (t0; the least averaging, t_from + tAvg)
+    and at most ``t_cap`` (t0; tEnd). None when the error is not known (not finite).
+
+    >>> projected_end(100.0, 300.0, 0.04, 0.02, 200.0, 3000.0)    # 4 times the 200 t0 averaged
+    900.0
+    """
+    if not np.isfinite(rel_err) or t_at <= t_from:
+        return None
+    t_est = t_from + (t_at - t_from) * (rel_err / precision) ** 2
+    return float(min(t_cap, max(t_least, t_est)))
+
+
 class RunPolicy:
     """The decisions of one run with validated parameters ``p`` (lib.params).
 
@@ -70,6 +88,7 @@ class RunPolicy:
         self.t_steady = t_steady
         self.precision_reached = bool(precision_reached)
         self.overlap_warned = bool(overlap_warned)
+        self.rel_err = None         # (t_now, relative error of <I_D>) at the last precision test
 
     def state(self) -> dict:
         """The state as plain values (JSON), for a checkpoint."""
@@ -115,7 +134,7 @@ class RunPolicy:
                 events.append(Event("lost", t_now, (
                     f"steady state since t={self.t_steady:.5g} lost at t={t_now:.5g} (a trend "
                     f"over the whole averaging window): averaging starts again")))
-                self.t_steady, self.precision_reached = None, False
+                self.t_steady, self.precision_reached, self.rel_err = None, False, None
             if t_now >= w and steady_state.is_stopped(ts["vx_mean"][t >= t_now - w - _EPS]):
                 # a static pile: its creep decays smoothly towards 0, which a trend test relative
                 # to a vanishing mean never accepts (or accepted with the deceleration inside
@@ -139,6 +158,7 @@ class RunPolicy:
                     and i_d_from is not None):
                 i_d, i_d_err = i_d_from(self.t_steady)
                 done, rel, why = errors.precision_reached("I_D", i_d, i_d_err, p["precision"])
+                self.rel_err = (t_now, rel)
                 if done:
                     self.precision_reached = True
                     events.append(Event("precision", t_now, (
@@ -158,6 +178,17 @@ class RunPolicy:
                     f"{p['overlapWarn']:g} while averaging: outside the paper's rigid limit "
                     f"(raise kn)")))
         return events
+
+    def expected_end(self, t_now):
+        """The end (t0) the precision rule leads to at ``t_now`` (:func:`projected_end`, at
+        most tEnd), or None when the run ends at tEnd anyway (detectSteady=0) or it cannot be
+        estimated yet (no precision test since the steady state was found)."""
+        p = self.p
+        if not p["detectSteady"] or self.t_steady is None or self.rel_err is None:
+            return None
+        t_at, rel = self.rel_err
+        return projected_end(self.t_steady, t_at, rel, p["precision"],
+                             self.t_steady + p["tAvg"], p["tEnd"])
 
     # --- at the end
     def verdict(self, ts, t_now):

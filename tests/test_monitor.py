@@ -58,3 +58,10 @@ def test_lib_never_imports_yade():
             "lib.monitor, lib.rheology, lib.stats, lib.slabs; "
             "assert not any(m.startswith('yade') for m in sys.modules), 'yade imported'")
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
+
+
+def test_eta_names_what_it_aims_at():
+    assert "ETA 1m30s (tEnd)" in monitor.progress_line(50.0, 200.0, 30.0, 0.0, 4.2, 1e-4)
+    assert "ETA 1m30s (cap)" in monitor.progress_line(50.0, 200.0, 30.0, 0.0, 4.2, 1e-4, cap=True)
+    line = monitor.progress_line(50.0, 200.0, 30.0, 0.0, 4.2, 1e-4, t_stop=80.0, cap=True)
+    assert "ETA 0m18s (precision) / 1m30s (cap)" in line

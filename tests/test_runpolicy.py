@@ -144,3 +144,28 @@ def test_the_precision_stop_is_judged_on_the_honest_error(monkeypatch):
     policy = RunPolicy(p)
     drive(policy, ts, 10.0, lambda t_from: (0.05, 0.0015))
     assert not policy.precision_reached
+
+
+def test_eta_of_a_run_that_stops_on_precision():
+    """A run steady since t = 400 t0 whose <I_D> is known to 4 % at t = 600 t0 reaches 2 % after
+    (4/2)^2 = 4 times its 200 t0 of averaging (errors as 1/sqrt(T)): it ends at 1200 t0, not
+    at its 3000 t0 cap, and the progress line says both, naming which is which."""
+    from lib import monitor
+    p = p_of()                              # detectSteady=1, precision 0.02, tEnd 3000
+    policy = RunPolicy(p, t_steady=400.0)
+    assert policy.expected_end(500.0) is None               # no precision test yet
+    t = np.arange(0.5, 600.0 + 1e-9, 0.5)
+    events = policy.check(series(t, np.full(len(t), 2.0)), 600.0, lambda t_from: (0.1, 0.004))
+    assert [e.kind for e in events] == [] and not policy.precision_reached
+    assert policy.expected_end(600.0) == pytest.approx(1200.0)
+    # simulated at 1 t0 per wall second: 600 s to the precision, 2400 s to the cap
+    line = monitor.progress_line(600.0, 3000.0, 600.0, 0.0, 2.0, 1e-3,
+                                 t_stop=policy.expected_end(600.0), cap=True)
+    assert "ETA 10m00s (precision) / 40m00s (cap)" in line
+    # an error that would need longer than the cap: the cap is the end
+    policy.check(series(t, np.full(len(t), 2.0)), 600.0, lambda t_from: (0.1, 0.1))
+    assert policy.expected_end(600.0) == 3000.0
+    assert "ETA 40m00s (cap)" in monitor.progress_line(600.0, 3000.0, 600.0, 0.0, 2.0, 1e-3,
+                                                       t_stop=3000.0, cap=True)
+    # detectSteady=0: the run ends at tEnd, no estimate
+    assert RunPolicy(p_of(detectSteady=0)).expected_end(600.0) is None

@@ -120,7 +120,9 @@ class Chute:
             s = self.series
             print(monitor.progress_line(O.time, t_end, time.time() - wall0, t0,
                                         s["vx_mean"][-1] if s["vx_mean"] else 0.0,
-                                        max(s["max_overlap"]) if s["max_overlap"] else 0.0),
+                                        max(s["max_overlap"]) if s["max_overlap"] else 0.0,
+                                        t_stop=self.policy.expected_end(O.time),
+                                        cap=bool(p["detectSteady"])),
                   flush=True)
             if self.failure is None and (self.interrupted is not None
                                          or time.time() - last_ckpt > p["ckptEvery"]):
