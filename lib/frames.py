@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-__all__ = ["Frames", "FrameRecorder", "periodic_images", "check_every"]
+__all__ = ["Frames", "FrameRecorder", "periodic_images", "check_every", "mean_heights"]
 
 @dataclasses.dataclass(frozen=True)
 class Frames:
@@ -179,3 +179,14 @@ def periodic_images(x, r, length):
     left, right = np.flatnonzero(x - r < 0), np.flatnonzero(x + r > length)
     return (np.concatenate([idx, left, right]),
             np.concatenate([x, x[left] + length, x[right] - length]))
+
+
+def mean_heights(frames: Frames):
+    """(y_large, y_small): (F,) float, d_s, the mean centre height of the large and of the small
+    grains in each frame (NaN for a species absent), the record of segregation: the large
+    grains rise, the small ones sink."""
+    y = frames.pos[:, :, 1].astype(float)
+    large = np.asarray(frames.large, bool)
+    nan = np.full(frames.n_frames, np.nan)
+    return (y[:, large].mean(axis=1) if large.any() else nan,
+            y[:, ~large].mean(axis=1) if (~large).any() else nan)

@@ -342,7 +342,8 @@ def _write_frames(f, fr: Frames):
         kw = _packed(a)
         if a.ndim >= 2 and n_f:
             per_frame = max(a[0].nbytes, 1)
-            kw["chunks"] = (int(min(n_f, max(1, (256 << 10) // per_frame))),) + a.shape[1:]
+            kw = dict(compression="gzip", compression_opts=6, shuffle=True,
+                      chunks=(int(min(n_f, max(1, (256 << 10) // per_frame))),) + a.shape[1:])
         ds = f.create_dataset(key, data=a, **kw)
         ds.attrs["units"], ds.attrs["meaning"] = unit, meaning
 

@@ -93,6 +93,8 @@ def test_every_dataset_written_is_declared_with_its_unit_and_meaning(tmp_path):
     run = make_run()
     run.summary = dict(summary.flow_summary(run), error_model=summary.ERROR_MODEL)
     run.final = _start(np.random.default_rng(1))
+    from tests.test_frames import make_frames
+    run.frames = make_frames()
     h5schema.write_run(tmp_path / "run.h5", run)
     pts = {k.split("/")[1]: np.arange(3.0) for k in h5schema.RAMP_DATASETS}
     h5schema.write_ramp(tmp_path / "ramp.h5", {"status": "complete"}, pts)

@@ -14,7 +14,7 @@ from tests.conftest import ROOT, YADE, run_yade
 pytestmark = pytest.mark.yade
 
 ARGS = ["H=8", "L=20", "Sr=0", "theta=20", "detectSteady=0", "tEnd=8", "tAvg=4", "sampleEvery=0.2", "nBlocks=5",
-        "progressEvery=0.05", "ckptEvery=1e-9", "kn=2e4", "seed=11"]
+        "progressEvery=0.05", "ckptEvery=1e-9", "kn=2e4", "seed=11", "framesEvery=1"]
 
 
 def test_kill_and_resume_matches_uninterrupted_run(tmp_path):
@@ -64,6 +64,13 @@ def test_kill_and_resume_matches_uninterrupted_run(tmp_path):
     before = ra.timeseries["t"] <= 3.0 - 1e-9
     np.testing.assert_array_equal(sa[before], sb[before])      # identical up to the checkpoint
     assert np.max(np.abs(sa - sb)) < 0.05 * np.max(np.abs(sa))
+    # the frames of the first session travel in the checkpoint: the resumed run has them all
+    fa, fb = h5schema.read_frames(a), h5schema.read_frames(b)
+    np.testing.assert_array_equal(fa.t, fb.t)
+    assert len(fa.t) == 8 and fa.pos.shape == (8, len(fa.radius), 2)
+    early = fa.t <= 3.0 - 1e-9
+    np.testing.assert_array_equal(fa.pos[early], fb.pos[early])
+    np.testing.assert_array_equal(fa.radius, fb.radius)
     pa, pb = ra.profiles, rb.profiles
     assert pb.n_samples == pa.n_samples
     for field in ("vx", "nu"):
