@@ -4,7 +4,8 @@
 
 DIRs hold chute results and theta-ramp results (.h5). Writes to FIGDIR:
 
-- fig2a.png: the final configurations of several mixtures, disks to scale by species (Figs. 1, 2a);
+- fig2a.png: the final configurations of the paper's 15 mixtures in a grid (D_r by S_r), disks
+  to scale by species, those crossing the periodic edge drawn whole (Figs. 1, 2a);
 - fig2b.png: v_x(y) of each mixture (line, with error band) against the quasi-monodisperse
   flow at the same slope (circles), and D(y) (grey, top axis), one panel per mixture (Fig. 2b);
 - fig3a.png: I_D(y) of each mixture against the quasi-monodisperse I(y) (Fig. 3a), with the
@@ -137,38 +138,65 @@ def _finish(fig, panels, path, title):
     plt.close(fig)
 
 
-def fig2a(runs, path, theta, max_panels=6):
+#: the paper's mixtures (Fig. 2a): rows D_r, columns S_r
+FIG2A_DR = (2.0, 3.0, 4.0, 6.0, 8.0)
+FIG2A_SR = (0.25, 0.5, 0.75)
+
+
+def fig2a(runs, path, theta):
     """Pictures of the flowing layer (the paper's Figs. 1 and 2a): every disk of each mixture's
     final configuration (h5schema /final) drawn to scale, small grains grey, large orange, the
-    bed black; mixtures with the most distinct D_r and S_r first, at most ``max_panels``."""
-    from matplotlib.collections import PatchCollection
-    from matplotlib.patches import Circle
-    keys = [k for k in sorted(runs) if runs[k].final is not None]
-    keys = sorted(keys, key=lambda k: (k == (1.0, 0.0), -k[0], k[1]))[:max_panels]
-    if not keys:
-        return
-    fig, axes = plt.subplots(len(keys), 1, figsize=(7.5, 2.1 * len(keys)), squeeze=False)
-    for ax, key in zip(axes[:, 0], keys):
-        run = runs[key]
-        fin, length = run.final, float(run.attrs["L"])
-        x = np.mod(fin.grains.pos[:, 0], length)
-        disks = [Circle((xi, yi), di / 2) for xi, yi, di in zip(x, fin.grains.pos[:, 1], fin.grains.d)]
-        bed = [Circle((xi, -0.5), di / 2) for xi, di in zip(fin.bed.x, fin.bed.d)]
-        colors = np.where(fin.grains.large, "tab:orange", "0.65")
-        ax.add_collection(PatchCollection(disks, facecolors=colors, edgecolors="k", linewidths=0.2))
-        ax.add_collection(PatchCollection(bed, facecolors="k", edgecolors="k", linewidths=0.2))
-        top = float(np.max(fin.grains.pos[:, 1] + fin.grains.d / 2))
-        ax.set_xlim(0, length)
-        ax.set_ylim(-1.2, top + 0.5)
-        ax.set_aspect("equal")
-        ax.set_yticks([0, 10, 20, 30])
-        label = "quasi-monodisperse" if key == (1.0, 0.0) else f"Dr={key[0]:g}, Sr={key[1]:g}"
-        ax.set_title(f"{label} (t = {run.attrs['t_reached']:.0f} t0)", fontsize=8)
-    axes[-1, 0].set_xlabel(r"$x/d_s$ (flow to the right)")
-    fig.suptitle(f"Fig. 2a: final configurations at theta={theta:g} deg", fontsize=10)
-    fig.tight_layout()
+    bed black, in a grid of the paper's 15 mixtures (rows D_r, columns S_r); a disk crossing the
+    periodic edge is drawn whole, split across both sides (lib.frames.periodic_images). A
+    mixture without a result is a labelled empty panel. Returns the mixture keys drawn."""
+    from matplotlib.collections import EllipseCollection
+    from lib.frames import periodic_images
+    drawn = [(dr, sr) for dr in FIG2A_DR for sr in FIG2A_SR
+             if (dr, sr) in runs and runs[(dr, sr)].final is not None]
+    if not drawn:
+        return []
+    tops = [float(np.max(runs[k].final.grains.pos[:, 1] + runs[k].final.grains.d / 2))
+            for k in drawn]
+    length = max(float(runs[k].attrs["L"]) for k in drawn)
+    top = max(tops) + 0.5
+    ratio = (top + 1.2) / length
+    fig, axes = plt.subplots(len(FIG2A_DR), len(FIG2A_SR), squeeze=False,
+                             figsize=(3.6 * len(FIG2A_SR), (3.6 * ratio + 0.45) * len(FIG2A_DR)))
+    for i, dr in enumerate(FIG2A_DR):
+        for j, sr in enumerate(FIG2A_SR):
+            ax = axes[i, j]
+            ax.set_xlim(0, length)
+            ax.set_ylim(-1.2, top)
+            ax.set_aspect("equal")
+            ax.tick_params(labelsize=7)
+            if (dr, sr) not in drawn:
+                ax.set_title(f"Dr={dr:g}, Sr={sr:g}", fontsize=8)
+                ax.text(0.5, 0.5, "no result", ha="center", va="center", color="0.5",
+                        fontsize=8, transform=ax.transAxes)
+                continue
+            run = runs[(dr, sr)]
+            fin, cell = run.final, float(run.attrs["L"])
+            for x, y, d, face in ((fin.grains.pos[:, 0], fin.grains.pos[:, 1], fin.grains.d,
+                                   np.where(fin.grains.large, "tab:orange", "0.65")),
+                                  (fin.bed.x, np.full(len(fin.bed.x), -0.5), fin.bed.d,
+                                   np.full(len(fin.bed.x), "k"))):
+                idx, xs = periodic_images(x, d / 2, cell)
+                ax.add_collection(EllipseCollection(
+                    d[idx], d[idx], np.zeros(len(idx)), units="xy",
+                    offsets=np.column_stack([xs, y[idx]]), offset_transform=ax.transData,
+                    facecolors=face[idx], edgecolors="k", linewidths=0.2))
+            ax.set_title(f"{_panel_title((dr, sr), run, theta)}, t = {run.attrs['t_reached']:.0f} t0",
+                         fontsize=8)
+            if j == 0:
+                ax.set_ylabel(r"$y/d_s$", fontsize=8)
+            if i == len(FIG2A_DR) - 1:
+                ax.set_xlabel(r"$x/d_s$ (flow to the right)", fontsize=8)
+    fig.suptitle(f"Fig. 2a: final configurations at theta={theta:g} deg (rows D_r, columns S_r)",
+                 fontsize=10)
+    fig.tight_layout(rect=(0, 0, 1, 0.99))
     fig.savefig(path, dpi=110)
     plt.close(fig)
+    return drawn
 
 
 def fig3b(pts, rows, path):

@@ -306,3 +306,22 @@ def test_profile_rank_at_another_slope_takes_that_slope_only():
     assert aggregate.profile_rank(a, 20.0) is not None
     assert aggregate.profile_rank(dict(a, theta=17.0), 20.0) is None
     assert aggregate.profile_rank(dict(a, theta=18.0), 20.0) is None
+
+
+def test_fig2a_draws_the_paper_grid_of_fifteen_mixtures(tmp_path):
+    """One panel per mixture of D_r {2, 3, 4, 6, 8} by S_r {1/4, 1/2, 3/4}; the
+    quasi-monodisperse layer is not one of them, a mixture without a result is left empty."""
+    import types
+    from analysis import paper_figures
+    from tests.test_results import _start
+    rng = np.random.default_rng(4)
+
+    def run():
+        return types.SimpleNamespace(final=_start(rng, n=20), attrs=dict(L=50.0, theta=17.0,
+                                                                        t_reached=100.0))
+    runs = {(dr, sr): run() for dr in (2.0, 3.0, 4.0, 6.0, 8.0) for sr in (0.25, 0.5, 0.75)}
+    runs[(1.0, 0.0)] = run()
+    drawn = paper_figures.fig2a(runs, tmp_path / "a.png", 17.0)
+    assert len(drawn) == 15 and (1.0, 0.0) not in drawn and (tmp_path / "a.png").exists()
+    del runs[(8.0, 0.75)]
+    assert len(paper_figures.fig2a(runs, tmp_path / "b.png", 17.0)) == 14
