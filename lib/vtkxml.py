@@ -65,7 +65,7 @@ def vtp_text(pos, radius, large, vel, omega):
 
 def pvd_text(entries):
     """The .pvd text of a time series: ``entries`` [(t in t0, file name relative to the .pvd)]."""
-    rows = "".join(f'    <DataSet timestep="{t:.6g}" group="" part="0" file="{name}"/>\n'
+    rows = "".join(f'    <DataSet timestep="{t:.9g}" group="" part="0" file="{name}"/>\n'
                    for t, name in entries)
     return ('<?xml version="1.0"?>\n'
             '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">\n'

@@ -186,3 +186,25 @@ def test_movie_writes_a_gif_of_every_frame(results, tmp_path):
     assert "3/3 frames" in res.stderr                          # the progress bar
     with Image.open(out) as im:
         assert im.n_frames == 3 and im.size[0] == 200
+
+
+COMMITTED = os.path.join(ROOT, "campaigns", "results", "frames",
+                         "chute-Dr4-Sr0.75-theta17-H30-seed1-tEnd300-detectSteady0.h5")
+
+
+def test_the_committed_run_with_frames_exports_and_parses_back(tmp_path):
+    """The kept short run (campaigns/results/frames/): 300 frames, 1 t0 apart, of its 448
+    grains; three of them exported to ParaView files and read back."""
+    fr = h5schema.read_frames(COMMITTED)
+    assert fr.n_frames == 300 and np.allclose(np.diff(fr.t), 1.0, atol=0.05)
+    res = run_py("analysis/export_vtk.py", COMMITTED, "--out", tmp_path, "--every", 100)
+    assert res.returncode == 0, res.stderr
+    stem = os.path.basename(COMMITTED)[:-3]
+    sets = ET.parse(tmp_path / f"{stem}.pvd").getroot().findall("Collection/DataSet")
+    assert len(sets) == 3
+    for s, t in zip(sets, fr.t[::100]):
+        assert float(s.get("timestep")) == pytest.approx(t, abs=1e-4)
+        piece = ET.parse(tmp_path / s.get("file")).getroot().find("PolyData/Piece")
+        assert int(piece.get("NumberOfPoints")) == len(fr.radius) == 448
+        species = next(a for a in piece.iter("DataArray") if a.get("Name") == "species")
+        assert sum(map(int, species.text.split())) == int(fr.large.sum())
