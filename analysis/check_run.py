@@ -31,7 +31,7 @@ def main(argv=None):
         run = inputs.read_run(a.run)
     except inputs.BadInput as err:
         print(inputs.report("check_run.py", err), file=sys.stderr)
-        return 1
+        return inputs.EXIT_BAD_INPUT
     at, pr, ts = run.attrs, run.profiles, run.timeseries
     print(f"{a.run}: status {at['status']}, {at['steady']}; Dr={at['Dr']:g} Sr={at['Sr']:g} "
           f"theta={at['theta']:g} H={at['H']:g} kn={at['kn']:g} dtFrac={at['dtFrac']:g}")

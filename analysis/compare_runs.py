@@ -125,7 +125,7 @@ def main(argv=None):
             print(inputs.report("compare_runs.py", err), file=sys.stderr)
             bad.append(r)
     if bad:
-        return 1
+        return inputs.EXIT_BAD_INPUT
     os.makedirs(a.out, exist_ok=True)
     plot(runs, labels, os.path.join(a.out, a.name + ".png"))
     text = markdown(summary_rows(runs, labels))

@@ -302,7 +302,7 @@ def main(argv=None):
     if bad:
         print(f"friction_law.py: {len(bad)} of {len(a.files)} files unreadable: {' '.join(bad)}",
               file=sys.stderr)
-        return 1
+        return inputs.EXIT_BAD_INPUT
     return 0
 
 

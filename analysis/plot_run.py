@@ -145,7 +145,7 @@ def main(argv=None):
     if bad:
         print(f"plot_run.py: {len(bad)} of {len(args.runs)} files not plotted: {' '.join(bad)}",
               file=sys.stderr)
-        return 1
+        return inputs.EXIT_BAD_INPUT
     return 0
 
 

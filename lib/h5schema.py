@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import io
 import os
 import tempfile
 
@@ -29,7 +30,7 @@ from .scene import Bed, Grains, Start
 
 __all__ = ["SCHEMA_VERSION", "READABLE_VERSIONS", "SUMMARY", "FINAL", "DATASETS", "DERIVED", "TIMESERIES", "Run", "write_run", "read_run", "read_attrs",
            "write_table", "read_table", "result_stem", "final_scene", "checkpoint_sidecar",
-           "RAMP_DATASETS", "write_ramp", "read_ramp", "read_final"]
+           "RAMP_DATASETS", "write_ramp", "read_ramp", "read_final", "Unreadable", "opened"]
 
 SCHEMA_VERSION = 2
 #: versions :func:`read_run` reads (1: no /summary, no /final)
@@ -180,9 +181,14 @@ class Run:
 
 @contextlib.contextmanager
 def _atomic_h5(path, overwrite):
-    """Yield an open h5py.File on a temporary file next to ``path``; on success it is moved onto
-    ``path`` with os.replace, on any error removed. Refuses an existing ``path`` unless
-    ``overwrite``, so that no result is ever silently replaced."""
+    """Yield an open h5py.File; on success its bytes go to a temporary file next to ``path``,
+    which is then moved onto ``path`` with os.replace; on any error the temporary is removed.
+    Refuses an existing ``path`` unless ``overwrite``, so that no result is ever silently
+    replaced.
+
+    The HDF5 file is built in memory and written out with plain writes: a write error (a full
+    disk, the file size limit of ``ulimit -f``, a quota, an I/O error) is then an OSError with
+    its errno, where HDF5 meeting it while writing may crash the process instead."""
     path = os.fspath(path)
     if os.path.exists(path) and not overwrite:
         raise FileExistsError(f"{path} exists; pass overwrite=1 to replace it")
@@ -191,9 +197,14 @@ def _atomic_h5(path, overwrite):
     fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".h5", dir=directory)
     os.close(fd)
     try:
-        with h5py.File(tmp, "w") as f:
+        buf = io.BytesIO()
+        with h5py.File(buf, "w") as f:
             f.attrs["schema_version"] = SCHEMA_VERSION
             yield f
+        with open(tmp, "wb") as out:
+            out.write(buf.getbuffer())
+            out.flush()
+            os.fsync(out.fileno())
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)       # mkstemp makes 0600; a result is an ordinary file
@@ -202,6 +213,40 @@ def _atomic_h5(path, overwrite):
         if os.path.exists(tmp):
             os.remove(tmp)
         raise
+
+
+class Unreadable(ValueError):
+    """The HDF5 file ``path`` cannot be read as this module's readers need it: ``reason`` says
+    what is wrong in one line (a damaged file, a dataset missing, an unknown schema). Every
+    reader of this module raises it for any failure of h5py or HDF5 inside the file, which
+    may otherwise be an OSError, a RuntimeError or a KeyError with a long traceback."""
+
+    def __init__(self, path, reason):
+        super().__init__(f"{os.fspath(path)}: {reason}")
+        self.path, self.reason = os.fspath(path), reason
+
+
+@contextlib.contextmanager
+def opened(path):
+    """The HDF5 file ``path`` open for reading; what goes wrong reading it inside the block is
+    raised as :class:`Unreadable` (a missing file too: 'no such file')."""
+    if not os.path.exists(path):
+        raise Unreadable(path, "no such file")
+    try:
+        with h5py.File(path, "r") as f:
+            yield f
+    except Unreadable:
+        raise
+    except KeyError as err:             # h5py's KeyError for a link it cannot follow, too
+        text = _first_line(err).strip("'\"")
+        raise Unreadable(path, f"damaged or incomplete HDF5 file ({text})") from None
+    except Exception as err:            # OSError, RuntimeError, ValueError ... from HDF5
+        raise Unreadable(path, f"damaged HDF5 file ({_first_line(err)})") from None
+
+
+def _first_line(err):
+    text = str(err).strip()
+    return text.splitlines()[0] if text else type(err).__name__
 
 
 def result_stem(path):
@@ -318,15 +363,15 @@ def _dataset(f, path, a):
 def _root_attrs(f, path) -> dict:
     version = int(f.attrs.get("schema_version", -1))
     if version not in READABLE_VERSIONS:
-        raise ValueError(f"{path}: schema_version {version}, this reader knows "
-                         f"{READABLE_VERSIONS}")
+        raise Unreadable(path, f"schema_version {version}, this reader knows "
+                               f"{READABLE_VERSIONS}")
     return {k: _plain(v) for k, v in f.attrs.items()}
 
 
 def read_attrs(path) -> dict:
     """The root attributes of a file written by :func:`write_run`, nothing else read: what
     a run's state needs (lib.results.state) without its profiles and their widening."""
-    with h5py.File(path, "r") as f:
+    with opened(path) as f:
         return _root_attrs(f, path)
 
 
@@ -334,7 +379,7 @@ def read_run(path, widen=True) -> Run:
     """Read a file written by :func:`write_run`; profile errors are widened for the flow's
     correlation (lib.profiles.widen_errors: ``profiles.err_factor``, ``profiles.tau_vx``)
     unless ``widen`` is False (the plain block errors as stored, to write them back)."""
-    with h5py.File(path, "r") as f:
+    with opened(path) as f:
         attrs = _root_attrs(f, path)
         ts = {name: f[f"timeseries/{name}"][()] for name in TIMESERIES}
         summary = None
@@ -366,7 +411,7 @@ def _read_final(f) -> Start:
 
 def read_final(path) -> Start | None:
     """The final configuration stored in a chute result (schema 2), or None if it has none."""
-    with h5py.File(path, "r") as f:
+    with opened(path) as f:
         return _read_final(f) if "final" in f else None
 
 
@@ -390,9 +435,9 @@ def write_ramp(path, attrs, points, overwrite=False):
 
 def read_ramp(path):
     """(attrs, {name: (W,) array}) of a file written by :func:`write_ramp`."""
-    with h5py.File(path, "r") as f:
+    with opened(path) as f:
         if f.attrs.get("kind") != "theta ramp":
-            raise ValueError(f"{path} is not a theta-ramp result")
+            raise Unreadable(path, "not a theta-ramp result")
         attrs = {k: _plain(v) for k, v in f.attrs.items()}
         stored = {k: (k if k in f else _RAMP_RENAMED.get(k, k)) for k in RAMP_DATASETS}
         return attrs, {k.split("/")[1]: f[stored[k]][()] for k in RAMP_DATASETS}
@@ -418,7 +463,7 @@ def write_table(path, rows, units, overwrite=True):
 
 def read_table(path):
     """{column: array} of a file written by :func:`write_table`, in column order."""
-    with h5py.File(path, "r") as f:
+    with opened(path) as f:
         g = f["table"]
         out = {}
         for col in g.attrs["columns"]:

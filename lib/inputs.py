@@ -3,7 +3,8 @@
 Every script that takes result files (analysis/, chute.py's ``init=``, ramp.py's ``source=``)
 reads them through :func:`read_run` / :func:`read_ramp`, which raise :class:`BadInput` with
 the file and what is wrong with it (missing, a directory, empty, not HDF5, truncated, not the
-kind of result wanted) instead of h5py's traceback. :func:`report` is the one line printed.
+kind of result wanted) instead of h5py's traceback. :func:`report` is the one line printed,
+and a script that met one exits with :data:`EXIT_BAD_INPUT` (2, as every refusal).
 """
 from __future__ import annotations
 
@@ -14,7 +15,10 @@ import h5py
 
 from . import h5schema
 
-__all__ = ["BadInput", "read_run", "read_ramp", "kind_of", "report"]
+__all__ = ["BadInput", "read_run", "read_ramp", "kind_of", "report", "EXIT_BAD_INPUT"]
+
+#: exit status of a script given a file it cannot read (after it has used the others)
+EXIT_BAD_INPUT = 2
 
 
 class BadInput(ValueError):
@@ -50,7 +54,7 @@ def _openable(path):
     try:
         with h5py.File(path, "r"):
             pass
-    except OSError as err:
+    except Exception as err:        # OSError, or RuntimeError from a damaged superblock
         m = re.search(r"eof = (\d+).*stored_eof = (\d+)", str(err))
         if m:
             raise BadInput(path, f"truncated HDF5 file ({m.group(1)} of {m.group(2)} bytes)") from None
@@ -61,14 +65,17 @@ def kind_of(path):
     """'chute run', 'theta ramp', 'campaign table' or 'unknown' (an HDF5 file of neither);
     raises BadInput if it is no readable HDF5 file."""
     _openable(path)
-    with h5py.File(path, "r") as f:
-        kind = f.attrs.get("kind", None)
-        kind = kind.decode() if isinstance(kind, bytes) else kind
-        if kind in ("theta ramp", "campaign table"):
-            return kind
-        if "schema_version" in f.attrs and "timeseries" in f:
-            return "chute run"
-        return "unknown"
+    try:
+        with h5schema.opened(path) as f:
+            kind = f.attrs.get("kind", None)
+            kind = kind.decode() if isinstance(kind, bytes) else kind
+            if kind in ("theta ramp", "campaign table"):
+                return kind
+            if "schema_version" in f.attrs and "timeseries" in f:
+                return "chute run"
+            return "unknown"
+    except h5schema.Unreadable as err:
+        raise BadInput(path, err.reason) from None
 
 
 def _wrong_kind(path, kind, want):
@@ -85,8 +92,8 @@ def read_run(path) -> h5schema.Run:
         raise _wrong_kind(path, kind, "chute result")
     try:
         return h5schema.read_run(path)
-    except (OSError, ValueError, KeyError) as err:
-        raise BadInput(path, f"damaged chute result ({_first_line(err)})") from None
+    except h5schema.Unreadable as err:
+        raise BadInput(path, f"not a readable chute result: {err.reason}") from None
 
 
 def read_ramp(path):
@@ -96,8 +103,8 @@ def read_ramp(path):
         raise _wrong_kind(path, kind, "theta-ramp result")
     try:
         return h5schema.read_ramp(path)
-    except (OSError, ValueError, KeyError) as err:
-        raise BadInput(path, f"damaged theta-ramp result ({_first_line(err)})") from None
+    except h5schema.Unreadable as err:
+        raise BadInput(path, f"not a readable theta-ramp result: {err.reason}") from None
 
 
 def report(script, err: BadInput):

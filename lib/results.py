@@ -16,14 +16,14 @@ import glob
 import os
 import shutil
 
-import h5py
 import numpy as np
 
 from . import h5schema, inputs, summary
 from .scene import Bed, Grains, Start
 
 __all__ = ["finished", "kind_of", "state", "run_status", "complete", "failed_before",
-           "outcome", "ran_to_end", "upgraded", "start_to_npz", "start_from_npz", "bring", "sizes"]
+           "outcome", "ran_to_end", "upgraded", "start_to_npz", "start_from_npz", "bring", "sizes",
+           "unreadable"]
 
 
 def kind_of(path):
@@ -107,12 +107,52 @@ def finished(directory):
         kind = kind_of(p)
         if kind is None:
             continue
-        with h5py.File(p, "r") as f:
-            status = f.attrs.get("status", "")
+        try:
+            with h5schema.opened(p) as f:
+                status = f.attrs.get("status", "")
+        except h5schema.Unreadable:
+            continue
         status = status.decode() if isinstance(status, bytes) else str(status)
         if status == "complete" or status.startswith("failed"):
             out.append(p)
     return out
+
+
+def unreadable(directory, seen=None):
+    """[lib.inputs.BadInput] of the files directly in ``directory`` and its ``ramps/`` that are
+    named as results (``*.h5``, not a temporary or a summary table) but cannot be read whole as
+    a chute or theta-ramp result (damaged, truncated, foreign): what a folder's readers must
+    report instead of passing over (a campaign table, ``kind`` 'campaign table', is not one).
+    ``seen``, a dict kept by a caller that asks again (a watch), remembers each file's verdict
+    by (path, size, mtime), so that a file is read again only once it has changed."""
+    paths = glob.glob(os.path.join(directory, "*.h5")) + glob.glob(
+        os.path.join(directory, "ramps", "*.h5"))
+    bad = []
+    for p in sorted(paths):
+        name = os.path.basename(p)
+        if name.startswith((".tmp", "summary")):
+            continue
+        try:
+            st = os.stat(p)
+        except FileNotFoundError:
+            continue
+        key = (p, st.st_size, st.st_mtime_ns)
+        if seen is None or key not in seen:
+            verdict = None
+            try:
+                kind = inputs.kind_of(p)
+                if kind == "theta ramp":
+                    inputs.read_ramp(p)
+                elif kind != "campaign table":
+                    inputs.read_run(p)
+            except inputs.BadInput as err:
+                verdict = err
+            if seen is None:
+                seen = {}
+            seen[key] = verdict
+        if seen[key] is not None:
+            bad.append(seen[key])
+    return bad
 
 
 def upgraded(run: h5schema.Run, final: Start | None) -> h5schema.Run:

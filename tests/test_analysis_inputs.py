@@ -2,6 +2,7 @@
 other files still used, a non-zero exit; no empty fit; no shaded window without samples."""
 import dataclasses
 import os
+import shutil
 import subprocess
 
 import h5py
@@ -18,6 +19,17 @@ def script(name, *args):
                           capture_output=True, text=True, timeout=300)
 
 
+#: a committed result (compressed arrays, a summary, a final configuration)
+COMMITTED = os.path.join(ROOT, "campaigns", "results", "paper", "chute-Dr1-Sr0-theta17-H30-seed1.h5")
+
+
+def damage(path):
+    """Overwrite 3000 bytes of ``path`` from byte 10000 (a bad copy or disk, not a truncation)."""
+    with open(path, "r+b") as f:
+        f.seek(10000)
+        f.write(b"Z" * 3000)
+
+
 @pytest.fixture
 def bad(tmp_path):
     """{case: (path, reason words)} of files that are no readable result."""
@@ -30,7 +42,11 @@ def bad(tmp_path):
     text.write_text("a text file\n")
     empty = tmp_path / "empty.h5"
     h5py.File(empty, "w").close()
-    return {"missing": (tmp_path / "missing.h5", "no such file"),
+    over = tmp_path / "overwritten.h5"          # a real result: its metadata is hit
+    shutil.copyfile(COMMITTED, over)
+    damage(over)
+    return {"overwritten": (over, "damaged"),
+            "missing": (tmp_path / "missing.h5", "no such file"),
             "truncated": (trunc, "truncated HDF5 file (2000 of"),
             "text": (text, "not an HDF5 file"),
             "empty": (empty, "not a chute result")}
@@ -48,9 +64,9 @@ def test_plot_run_reports_every_bad_file_and_plots_the_others(tmp_path, bad):
     h5schema.write_run(tmp_path / "good.h5", run)
     files = [p for p, _ in bad.values()] + [tmp_path / "good.h5"]
     res = script("plot_run.py", *files, "--out", tmp_path / "png")
-    assert res.returncode == 1
+    assert res.returncode == 2
     one_line_each(res.stderr, "plot_run.py", bad)
-    assert f"4 of 5 files not plotted" in res.stderr
+    assert f"5 of 6 files not plotted" in res.stderr
     assert (tmp_path / "png" / "good-profiles.png").stat().st_size > 10000
     assert (tmp_path / "png" / "good-timeseries.png").exists()
 
@@ -89,9 +105,9 @@ def test_friction_law_fits_the_good_files_and_reports_the_bad_ones(tmp_path, bad
         h5schema.write_run(tmp_path / f"r{theta}.h5", run)
         files.append(tmp_path / f"r{theta}.h5")
     res = script("friction_law.py", *files, *[p for p, _ in bad.values()], "--out", tmp_path / "out")
-    assert res.returncode == 1
+    assert res.returncode == 2
     one_line_each(res.stderr, "friction_law.py", bad)
-    assert "4 of 7 files unreadable" in res.stderr
+    assert "5 of 8 files unreadable" in res.stderr
     assert (tmp_path / "out" / "friction_law.csv").read_text().count("\n") == 2   # header, the steady fit
 
 
@@ -112,7 +128,7 @@ def test_check_and_compare_runs_name_a_bad_file_in_one_line(bad, name, tmp_path)
     for case, (path, words) in bad.items():
         args = [path] if name == "check_run.py" else [path, path, "--out", tmp_path / "c"]
         res = script(name, *args)
-        assert res.returncode == 1, (case, res.stderr[-500:])
+        assert res.returncode == 2, (case, res.stderr[-500:])
         assert "Traceback" not in res.stderr and words in res.stderr.strip().splitlines()[0]
 
 

@@ -14,6 +14,7 @@ import pytest
 
 from lib import h5schema, runfiles
 from tests.conftest import ROOT, YADE, run_yade
+from tests.test_hostile import COMMITTED, damage
 
 pytestmark = pytest.mark.yade
 
@@ -203,13 +204,30 @@ def test_refusals_after_the_lock_leave_no_lock(tmp_path):
     assert sorted(os.listdir(tmp_path)) == ["r.h5"] and out.read_bytes() == b"precious"
 
 
-@pytest.mark.parametrize("case", ["truncated", "text"])
+@pytest.mark.parametrize("case", ["truncated", "text", "overwritten"])
 def test_a_bad_init_file_is_refused_naming_init(tmp_path, case):
     good = tmp_path / "good.h5"
     with h5py.File(good, "w") as f:
         f["x"] = np.arange(20000.0)
     bad = tmp_path / "bad.h5"
     bad.write_bytes(good.read_bytes()[:2000] if case == "truncated" else b"hello\n")
-    words = {"truncated": "truncated HDF5 file (2000 of", "text": "not an HDF5 file"}[case]
+    if case == "overwritten":
+        shutil.copyfile(COMMITTED, bad)
+        damage(bad)
+    words = {"truncated": "truncated HDF5 file (2000 of", "text": "not an HDF5 file",
+             "overwritten": "damaged HDF5 file"}[case]
     refused(chute(*TINY, f"init={bad}", f"out={tmp_path / 'r.h5'}"), f"init={bad}: {words}")
+    no_lock(tmp_path)
+
+
+def test_a_damaged_ramp_source_is_refused_naming_source(tmp_path):
+    bad = tmp_path / "src.h5"
+    shutil.copyfile(COMMITTED, bad)
+    damage(bad)
+    res = run_yade("yade_scripts/ramp.py", f"source={bad}", "rate=0.01", "thetaEnd=18",
+                   f"out={tmp_path / 'r.h5'}")
+    assert res.returncode == 2, res.stdout[-1500:] + res.stderr[-1500:]
+    lines = [ln for ln in res.stderr.splitlines() if ln.startswith("ramp.py:")]
+    assert len(lines) == 1 and f"refused: source={bad}: damaged HDF5 file" in lines[0], res.stderr
+    assert "Traceback" not in res.stderr
     no_lock(tmp_path)
