@@ -40,7 +40,8 @@ __all__ = ["checked_params", "check_out", "existing", "start_of_init", "InitStar
            "i_d_from", "write_result", "guarded_write", "result_bytes", "WriteFailure", "FAIL_WRITE_ENV",
            "git_commit"]
 
-#: set to anything in the environment, the result writer fails as a full disk would (tests)
+#: set in the environment, the result writer fails as a full disk would (tests); set to an
+#: errno name (EIO, EDQUOT, EFBIG) it fails with that error instead
 FAIL_WRITE_ENV = "CHUTE_FAIL_WRITE"
 
 
@@ -411,12 +412,15 @@ def write_result(out, run, overwrite):
 
 def guarded_write(out, write, need):
     """``write()`` the file ``out`` once ``need`` bytes are known to be free in its folder:
-    HDF5 meeting a full disk may crash the process instead of raising. Any failure is raised as
-    :class:`WriteFailure`. With ``$CHUTE_FAIL_WRITE`` set it fails as a full disk would (tests
-    of what a run keeps when its result cannot be written)."""
+    HDF5 meeting a full disk may crash the process instead of raising. Any failure (a full disk,
+    the file size limit, a quota, an I/O error; lib.h5schema writes the bytes itself, so each
+    is an OSError) is raised as :class:`WriteFailure`. With ``$CHUTE_FAIL_WRITE`` set it fails
+    as a full disk would, or with the errno it names (tests of what a run keeps when its result
+    cannot be written)."""
     try:
-        if os.environ.get(FAIL_WRITE_ENV):
-            raise OSError(errno.ENOSPC, f"injected by ${FAIL_WRITE_ENV}")
+        inject = os.environ.get(FAIL_WRITE_ENV)
+        if inject:
+            raise OSError(getattr(errno, inject, errno.ENOSPC), f"injected by ${FAIL_WRITE_ENV}")
         folder = os.path.dirname(os.path.abspath(out))
         st = os.statvfs(folder)
         free = st.f_bavail * st.f_frsize
@@ -427,7 +431,8 @@ def guarded_write(out, write, need):
     except (OSError, RuntimeError) as err:      # h5py raises RuntimeError for some I/O errors
         errno_ = getattr(err, "errno", None)
         why = os.strerror(errno_) if errno_ else _first_line(err)
-        if errno_ and err.strerror and not err.strerror.startswith(("[Errno", "Can't", "Unable")):
+        if (errno_ and err.strerror and err.strerror != why
+                and not err.strerror.startswith(("[Errno", "Can't", "Unable"))):
             why += f": {err.strerror}"          # our own detail (free space, injection)
         raise WriteFailure(f"the result {out} could not be written ({why})") from None
 

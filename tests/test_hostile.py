@@ -91,3 +91,37 @@ def test_keep_reports_a_damaged_result_brings_the_others_and_its_watch_goes_on(f
     assert watch.returncode == 2, out + err
     assert err.count("bad.h5") == 1 and "Traceback" not in err
     assert sorted(os.listdir(dest)) == ["good.h5", "later.h5"]
+
+
+WRITE_UNDER_LIMIT = """
+import os, resource, sys
+sys.path.insert(0, {root!r})
+from lib import runfiles
+from tests.test_analysis import bagnold_run
+run = bagnold_run(20)[0]                    # a 60 kB result
+resource.setrlimit(resource.RLIMIT_FSIZE, (20 * 1024, resource.RLIM_INFINITY))
+try:
+    runfiles.write_result({out!r}, run, overwrite=False)
+except runfiles.WriteFailure as err:
+    print(err)
+    sys.exit(5)
+"""
+
+
+def test_a_file_size_limit_is_a_write_failure_not_a_crash(tmp_path):
+    # EFBIG while HDF5 wrote the file crashed the process (exit 139) after its tracebacks
+    out = tmp_path / "r.h5"
+    res = subprocess.run([sys.executable, "-c", WRITE_UNDER_LIMIT.format(
+        root=ROOT, out=str(out))], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 5, res.stdout + res.stderr[-3000:]
+    assert res.stdout.strip() == f"the result {out} could not be written (File too large)"
+    assert "Traceback" not in res.stderr and os.listdir(tmp_path) == []
+
+
+@pytest.mark.parametrize("name, words", [("EIO", "Input/output error"),
+                                         ("EDQUOT", "Disk quota exceeded")])
+def test_other_write_errors_are_write_failures(tmp_path, monkeypatch, name, words):
+    from lib import runfiles
+    monkeypatch.setenv(runfiles.FAIL_WRITE_ENV, name)
+    with pytest.raises(runfiles.WriteFailure, match=f"could not be written \\({words}: injected"):
+        runfiles.guarded_write(str(tmp_path / "r.h5"), lambda: pytest.fail("written"), 0)

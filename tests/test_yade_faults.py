@@ -188,6 +188,20 @@ def test_a_full_disk_at_the_end_exits_5_and_keeps_what_it_can(tmp_path, tmpfs):
     assert not [f for f in os.listdir(tiny) if "tmp" in f or f.endswith(".lock")]
 
 
+def test_a_file_size_limit_at_the_end_exits_5_and_leaves_no_lock(tmp_path):
+    # ulimit -f: EFBIG, not ENOSPC (the checkpoints fit, the result does not)
+    out = tmp_path / "r.h5"
+    cmd = " ".join([YADE, "-n", "-j", "1", "-x", CHUTE, *TINY, f"out={out}"])
+    res = subprocess.run(["sh", "-c", f"ulimit -f 80; exec {cmd}"], capture_output=True,
+                         text=True, timeout=300, cwd=ROOT, env=dict(os.environ, OMP_NUM_THREADS="1"))
+    assert res.returncode == 5, res.stdout[-1500:] + res.stderr[-1500:]
+    last = [ln for ln in res.stderr.splitlines() if ln.startswith("chute.py:")][-1]
+    assert f"the result {out} could not be written (File too large)" in last
+    assert "the finished run is kept in its checkpoint" in last and "Traceback" not in res.stderr
+    assert not out.exists() and not [f for f in os.listdir(tmp_path) if "tmp" in f]
+    no_lock(tmp_path)
+
+
 @pytest.mark.parametrize("args, words", [
     (["e=1e-6"], ["e=1e-06 is outside [0.00062, 1)", "at dtFrac=0.1, e must be in [0.033, 1)"]),
     (["theta=20", "theta=25"], ["theta is given twice (theta=20, theta=25)"]),
