@@ -148,6 +148,10 @@ def read_result(path, what):
 
 
 # --- 2. checkpoints
+#: what a checkpoint's record (its sidecar's ``info``) must hold for a run to resume from it
+CHECKPOINT_INFO = ("p", "meta", "cell", "wall", "iter", "t", "scene")
+
+
 @dataclasses.dataclass
 class Saved:
     """One readable checkpoint: its sidecar's ``info`` (JSON dict), ``arrays`` (name -> array)
@@ -264,7 +268,15 @@ class Checkpoints:
                     pass
         except (OSError, EOFError, zlib.error) as err:
             return f"its scene {scene} is damaged ({err})"
-        return Saved(sidecar=sidecar, info=info, arrays=arrays, scene=scene)
+        saved = Saved(sidecar=sidecar, info=info, arrays=arrays, scene=scene)
+        lacks = [k for k in CHECKPOINT_INFO if k not in info]
+        if lacks:
+            return f"unreadable (its record lacks {', '.join(lacks)})"
+        try:                            # every array a resume restores is there
+            saved.accumulator(), saved.series()
+        except Exception as err:
+            return f"unreadable (its arrays: {type(err).__name__}: {_first_line(err)})"
+        return saved
 
     def readable(self):
         """(usable checkpoints, newest first: [Saved], problems: ['<file>: <why>']) of the

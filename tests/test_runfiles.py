@@ -14,13 +14,19 @@ from lib.params import ParamError
 from lib.runcontrol import hold_lock, release_lock
 
 
-def fake_checkpoint(ck, it, t, payload=b"scene"):
-    """Commit a checkpoint as chute.py does: its 'scene' first (any gzip file), then the sidecar."""
+def fake_checkpoint(ck, it, t, payload=b"scene", drop=()):
+    """Commit a checkpoint as chute.py does: its 'scene' first (any gzip file), then the sidecar
+    (with every record entry and array a resume needs, less those named in ``drop``)."""
+    from lib.profiles import ProfileAccumulator
     scene = ck.scene_name(it)
     with gzip.open(scene, "wb") as g:
         g.write(payload * 1000)
-    ck.commit(dict(p={"theta": 20.0}, iter=it, t=t, wall=1.0, scene=os.path.abspath(scene)),
-              {"ts_t": np.arange(it, dtype=float)})
+    info = dict(p={"theta": 20.0}, meta={}, cell={}, iter=it, t=t, wall=1.0,
+                scene=os.path.abspath(scene))
+    arrays = {f"acc_{k}": v for k, v in ProfileAccumulator(np.arange(5.0)).state().items()}
+    arrays.update({f"ts_{k}": np.arange(it, dtype=float) for k in h5schema.TIMESERIES})
+    ck.commit({k: v for k, v in info.items() if k not in drop},
+              {k: v for k, v in arrays.items() if k not in drop})
     return scene
 
 
@@ -73,6 +79,21 @@ def test_a_damaged_newest_checkpoint_falls_back_to_the_previous_one(tmp_path, da
     open(ck.prev, "wb").write(b"not a zip")
     good, bad = ck.readable()
     assert good == [] and len(bad) == 2 and "r.ckpt-prev.npz: unreadable" in bad[1]
+
+
+@pytest.mark.parametrize("drop, words", [(("p",), "its record lacks p"),
+                                         (("ts_vx_mean",), "its arrays: KeyError: 'ts_vx_mean'")])
+def test_a_checkpoint_that_lacks_an_entry_falls_back_then_is_refused(tmp_path, drop, words):
+    # a valid npz without what a resume reads (KeyError: 'p' at resume, exit 1)
+    ck = runfiles.Checkpoints(str(tmp_path / "r.h5"))
+    fake_checkpoint(ck, 10, 1.0)
+    fake_checkpoint(ck, 20, 2.0, drop=drop)
+    saved, notes = ck.resume({"theta": 20.0}, lambda scene: 10)
+    assert saved.info["iter"] == 10 and len(notes) == 1
+    assert "damaged checkpoint" in notes[0] and words in notes[0] and "r.ckpt.npz" in notes[0]
+    fake_checkpoint(ck, 30, 3.0, drop=drop)        # both newest and previous lack it
+    with pytest.raises(ParamError, match="no usable checkpoint to resume: .*" + words[:12]):
+        ck.resume({"theta": 20.0}, lambda scene: 30)
 
 
 def test_resume_conflicts_allow_only_length_changes_before_averaging():
