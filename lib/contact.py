@@ -31,7 +31,10 @@ import numpy as np
 from scipy.linalg import expm
 from scipy.optimize import brentq
 
-from .params import ParamError
+from .params import SPEC, ParamError
+
+#: the least dtFrac a run takes (lib.params): the lower end of every dtFrac range said here
+DT_FRAC_MIN = next(s.lo for s in SPEC if s.name == "dtFrac")
 
 __all__ = ["disk_mass", "reduced_mass", "zeta_paper", "collide_exact", "collide_discrete",
            "restitution_over_phases", "calibrate", "Calibration", "PAIR_KINDS", "pair_masses",
@@ -174,8 +177,11 @@ def calibrate(e, kn, ktkn, dt_frac, dr, tol=1e-4):
     """
     try:
         return _calibrate(e, kn, ktkn, dt_frac, dr, tol)
-    except (ValueError, RuntimeError):
+    except ValueError:
         pass
+    except RuntimeError:            # a collision of more steps than collide_discrete follows
+        raise CalibrationError(f"dtFrac={dt_frac:g} is too small to calibrate e={e:g}: a "
+                               f"collision lasts over 1e5 steps; dtFrac must be at least {DT_FRAC_MIN:g}") from None
     e_lo, dt_hi = calibration_limits(e, dt_frac, kn, dr)
     if dt_hi is None:
         floor = calibration_limits(e, dt_frac, kn, dr, floor_only=True)[0]
@@ -186,7 +192,7 @@ def calibrate(e, kn, ktkn, dt_frac, dr, tol=1e-4):
     raise CalibrationError(
         f"e={e:g} at dtFrac={dt_frac:g} cannot be calibrated (the damping needed makes the "
         f"explicit step unstable): at dtFrac={dt_frac:g}, e must be in [{e_lo:.3g}, 1); "
-        f"for e={e:g}, dtFrac must be in (0, {dt_hi:.3g}]")
+        f"for e={e:g}, dtFrac must be in [{DT_FRAC_MIN:g}, {dt_hi:.3g}]")
 
 
 def calibration_limits(e, dt_frac, kn=1e5, dr=1.0, floor_only=False):

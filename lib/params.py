@@ -96,8 +96,9 @@ SPEC: tuple[Param, ...] = (
           lo_open=True, hi_open=True),
     Param("ktkn", 0.5, "1", 0.0, 1.0, "tangential to normal stiffness ratio k_t/k_n", lo_open=True),
     Param("kn", 1e5, "rho g d_s", 1e2, 1e9, "normal contact stiffness (2D, force per overlap)"),
-    Param("dtFrac", 0.1, "1", 0.0, 0.3, "time step as a fraction of the small-small contact time t_c",
-          lo_open=True),
+    # below 1e-3 the step error is long negligible, and the calibration, which follows each
+    # collision step by step (lib.contact), takes ever longer and then gives up
+    Param("dtFrac", 0.1, "1", 1e-3, 0.3, "time step as a fraction of the small-small contact time t_c"),
     Param("seed", 1, "1", 0, 2**31 - 1, "seed of the numpy Generator that builds the scene", kind=int),
     # --- run length and measurement
     Param("tEnd", 3000.0, "t0", 0.0, None, "total simulated time (cap)", lo_open=True),

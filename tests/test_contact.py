@@ -55,10 +55,10 @@ def test_pair_masses():
     (1e-6, 0.1, ["e=1e-06 is outside [0.00062, 1)", "at dtFrac=0.1, e must be in [0.033, 1)"]),
     # reachable with a smaller step: both ranges (README: e = 0.1 up to dtFrac = 0.153)
     (0.1, 0.29, ["e=0.1 at dtFrac=0.29 cannot be calibrated", "e must be in [0.298, 1)",
-                 "for e=0.1, dtFrac must be in (0, 0.153]"]),
+                 "for e=0.1, dtFrac must be in [0.001, 0.153]"]),
     # the two refusals benchmarks/stress.table held (dt-Dr8-e0.1-0.2, e0.01)
-    (0.1, 0.2, ["e=0.1 at dtFrac=0.2 cannot be calibrated", "for e=0.1, dtFrac must be in (0, 0.153]"]),
-    (0.01, 0.1, ["e=0.01 at dtFrac=0.1", "e must be in [0.033, 1)", "dtFrac must be in (0, 0.0729]"]),
+    (0.1, 0.2, ["e=0.1 at dtFrac=0.2 cannot be calibrated", "for e=0.1, dtFrac must be in [0.001, 0.153]"]),
+    (0.01, 0.1, ["e=0.01 at dtFrac=0.1", "e must be in [0.033, 1)", "dtFrac must be in [0.001, 0.0729]"]),
 ])
 def test_an_uncalibratable_restitution_names_e_dtfrac_and_their_ranges(e, dt_frac, words):
     with pytest.raises(contact.CalibrationError) as err:

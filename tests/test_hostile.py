@@ -125,3 +125,16 @@ def test_other_write_errors_are_write_failures(tmp_path, monkeypatch, name, word
     monkeypatch.setenv(runfiles.FAIL_WRITE_ENV, name)
     with pytest.raises(runfiles.WriteFailure, match=f"could not be written \\({words}: injected"):
         runfiles.guarded_write(str(tmp_path / "r.h5"), lambda: pytest.fail("written"), 0)
+
+
+@pytest.mark.parametrize("dt_frac", [1e-6, 1e-5, 3e-5])
+def test_a_tiny_dtfrac_gets_one_consistent_refusal(dt_frac):
+    # was: "e must be in [1, 1)" and "dtFrac must be in (0, 0.153]", 1e-6 being inside
+    from lib import batch, contact, params
+    with pytest.raises(params.ParamError) as got:
+        batch.job_params({"dtFrac": repr(dt_frac)})
+    assert str(got.value) == (f"dtFrac={dt_frac:g} is outside [0.001, 0.3] (time step as a "
+                              f"fraction of the small-small contact time t_c)")
+    with pytest.raises(contact.CalibrationError, match=f"dtFrac={dt_frac:g} is too small to "
+                                                       f"calibrate e=0.5: a collision lasts"):
+        contact.calibrate(0.5, 1e5, 0.5, dt_frac, 3.0)

@@ -14,7 +14,7 @@ def test_defaults_are_valid():
     ("Sr", 1.0, ["Sr=1.0", "[0, 1)"]),
     ("Dr", 0.5, ["Dr=0.5", "[1, 10]"]),
     ("e", 0.0, ["e=0.0", "(0, 1)"]),
-    ("dtFrac", 0.5, ["dtFrac=0.5", "(0, 0.3]"]),
+    ("dtFrac", 0.5, ["dtFrac=0.5", "[0.001, 0.3]"]),
     ("seed", 1.5, ["seed=1.5", "integer"]),
     ("kn", float("nan"), ["kn", "finite"]),
 ])
