@@ -14,14 +14,19 @@ from __future__ import annotations
 import datetime as _dt
 import heapq
 
-__all__ = ["parse_until", "fit_in_sitting", "left_fraction"]
+__all__ = ["parse_until", "fit_in_sitting", "left_fraction", "describe", "RECENT_PAST_H"]
+
+#: hours: an HH:MM that passed less than this long ago is refused (a sitting of hours, not of
+#: a day: it is a mistake), one that passed longer ago is tomorrow's (a night's sitting)
+RECENT_PAST_H = 6.0
 
 
 def parse_until(text, now):
-    """The deadline ``text`` as epoch seconds: ``HH:MM`` (local time, today, or tomorrow if
-    that has passed at ``now``, epoch seconds), ``+MINUTES`` from ``now``, or ``@EPOCH`` (as
-    is, even if past: how a driver hands its deadline on). ValueError in one line if it is
-    none of these."""
+    """The deadline ``text`` as epoch seconds: ``HH:MM`` (local time: today's, or tomorrow's if
+    today's passed more than :data:`RECENT_PAST_H` hours before ``now``, epoch seconds),
+    ``+MINUTES`` from ``now``, or ``@EPOCH`` (as is, even if past: how a driver hands its
+    deadline on). ValueError in one line if it is none of these, or an HH:MM that has just
+    passed (taking it as tomorrow's would start every job)."""
     text = str(text).strip()
     try:
         if text.startswith("@"):
@@ -37,8 +42,24 @@ def parse_until(text, now):
         raise ValueError(f"--until={text!r}: give a local time HH:MM, +MINUTES (a positive "
                          f"number) or @EPOCH") from None
     if at.timestamp() <= now:
+        ago = (now - at.timestamp()) / 3600.0
+        if ago < RECENT_PAST_H:
+            raise ValueError(f"--until={text!r} has passed (it is "
+                             f"{_dt.datetime.fromtimestamp(now):%H:%M}); give a later time or "
+                             f"+MINUTES")
         at += _dt.timedelta(days=1)
     return at.timestamp()
+
+
+def describe(deadline, now):
+    """The deadline (epoch s) in words for the line a driver prints: 'today 18:10 (in 0 h 21
+    min)', 'tomorrow 02:00 (...)', or 'passed' with the time."""
+    at, day = _dt.datetime.fromtimestamp(deadline), _dt.datetime.fromtimestamp(now).date()
+    which = {0: "today", 1: "tomorrow"}.get((at.date() - day).days, f"{at:%Y-%m-%d}")
+    left = deadline - now
+    if left <= 0:
+        return f"{which} {at:%H:%M} (passed)"
+    return f"{which} {at:%H:%M} (in {int(left // 3600)} h {int(left % 3600 // 60)} min)"
 
 
 def left_fraction(t_done, t_end):

@@ -138,3 +138,19 @@ def test_a_tiny_dtfrac_gets_one_consistent_refusal(dt_frac):
     with pytest.raises(contact.CalibrationError, match=f"dtFrac={dt_frac:g} is too small to "
                                                        f"calibrate e=0.5: a collision lasts"):
         contact.calibrate(0.5, 1e5, 0.5, dt_frac, 3.0)
+
+
+def test_a_deadline_that_just_passed_is_refused_before_anything(tmp_path):
+    import datetime
+    now = datetime.datetime.now()
+    ago = now - datetime.timedelta(minutes=10)
+    if ago.date() != now.date():
+        pytest.skip("ten minutes ago was yesterday")
+    for until, words in ((f"{ago:%H:%M}", f"--until='{ago:%H:%M}' has passed"),
+                         ("noon", "--until='noon': give a local time HH:MM")):
+        res = tool("campaigns/run", os.path.join(ROOT, "campaigns", "smoke.table"), "--out",
+                   tmp_path / "c", "--until", until)
+        assert res.returncode == 2, res.stdout + res.stderr
+        assert res.stderr.strip() == "campaigns/run: refused: " + res.stderr.strip().split(
+            "refused: ", 1)[1] and words in res.stderr and len(res.stderr.splitlines()) == 1
+        assert not (tmp_path / "c").exists()

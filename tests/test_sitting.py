@@ -18,7 +18,14 @@ NOW = datetime.datetime(2026, 12, 15, 10, 0).timestamp()
 
 def test_parse_until_forms():
     assert sitting.parse_until("11:30", NOW) == NOW + 90 * 60
-    assert sitting.parse_until("09:00", NOW) == NOW + 23 * 3600       # passed: tomorrow's
+    assert sitting.parse_until("03:00", NOW) == NOW + 17 * 3600       # long passed: tomorrow's
+    night = datetime.datetime(2026, 12, 15, 22, 0).timestamp()
+    assert sitting.parse_until("02:00", night) == night + 4 * 3600
+    assert sitting.describe(night + 4 * 3600, night) == "tomorrow 02:00 (in 4 h 0 min)"
+    # just passed (17:39 given at 17:49 started every job, taken as tomorrow's): refused
+    for just in ("09:50", "09:00", "04:01", "10:00"):
+        with pytest.raises(ValueError, match=f"--until='{just}' has passed \\(it is 10:00\\)"):
+            sitting.parse_until(just, NOW)
     assert sitting.parse_until("+45", NOW) == NOW + 45 * 60
     assert sitting.parse_until(f"@{NOW - 5:.0f}", NOW) == NOW - 5     # as given, even if past
     for bad in ("25:00", "noon", "+0", "+-3", "11:30:00", ""):
