@@ -4,18 +4,29 @@ Table format (``yade.utils.TableParamReader``): ``#`` starts a comment; the firs
 holds the column names; each further line is one job, values separated by blanks; ``=`` repeats
 the value of the line above; ``*`` means the parameter's default; columns starting with ``!``
 are environment settings for yade-batch (``!OMP_NUM_THREADS``), not parameters; a
-``description`` column names the job. YADE evaluates each value as a Python expression in the
-``math`` namespace, and so does :func:`job_params`.
+``description`` column names the job.
+
+YADE's own reader evaluates each value as a Python expression in the ``math`` namespace: a
+table given straight to yade-batch is code, to be trusted like a script. This module's readers
+do not evaluate anything (:func:`cell_value`): a value is a number, a quoted string, True or
+False, a name or function of ``math`` (pi, sqrt) or arithmetic on those; anything else is
+refused before any job starts, and campaigns/run gives YADE only the values it read, written
+out. yade-batch puts ``!`` values into a shell line unquoted: they must be plain words
+(:func:`check_env_columns`).
 """
 from __future__ import annotations
 
+import ast
 import math
+import operator
 import os
+import re
 
 from . import contact, params
 
 __all__ = ["read_table", "job_params", "job_name", "table_row", "result_name", "write_table",
-           "differing_params", "job_cost", "cost_left", "ramp_cost", "RATE"]
+           "differing_params", "job_cost", "cost_left", "ramp_cost", "RATE", "cell_value",
+           "check_env_columns", "shell_word", "table_path"]
 
 #: particle-steps per second of one core (3.0e6: measured at the default contacts and step on
 #: the development machine with the other core busy, single-threaded YADE 2023.02a, including
@@ -86,19 +97,99 @@ def _replicated(path, number, row):
     return out
 
 
+_NUMBERS = {k: v for k, v in vars(math).items() if isinstance(v, float)}      # pi, e, tau, inf
+_FUNCTIONS = {k: getattr(math, k) for k in ("sqrt", "exp", "log", "log10", "sin", "cos", "tan",
+                                              "asin", "acos", "atan", "radians", "degrees",
+                                              "fabs", "floor", "ceil")}
+_OPERATORS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
+              ast.Div: operator.truediv, ast.FloorDiv: operator.floordiv, ast.Mod: operator.mod,
+              ast.Pow: lambda a, b: float(a) ** float(b), ast.USub: operator.neg,
+              ast.UAdd: operator.pos}
+
+
+def cell_value(text):
+    """The value of a table cell ``text``, read without evaluating it as Python: a number, a
+    quoted string, True/False, a number or function of ``math`` (``pi``, ``sqrt(2)``), or
+    ``+ - * / // % **`` on those. ValueError otherwise (``__import__('os')...`` included)."""
+    def number(node):
+        v = value(node)
+        if isinstance(v, str):
+            raise ValueError("arithmetic is on numbers only")
+        return v
+
+    def value(node):
+        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float, str, bool)):
+            return node.value
+        if isinstance(node, ast.Name) and node.id in _NUMBERS:
+            return _NUMBERS[node.id]
+        if isinstance(node, ast.UnaryOp) and type(node.op) in _OPERATORS:
+            return _OPERATORS[type(node.op)](number(node.operand))
+        if isinstance(node, ast.BinOp) and type(node.op) in _OPERATORS:
+            return _OPERATORS[type(node.op)](number(node.left), number(node.right))
+        if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+                and node.func.id in _FUNCTIONS and not node.keywords):
+            return _FUNCTIONS[node.func.id](*[number(a) for a in node.args])
+        raise ValueError("not a number, a quoted string or arithmetic on them (table values "
+                         "are read, not run)")
+    try:
+        return value(ast.parse(text.strip(), mode="eval").body)
+    except SyntaxError as err:
+        raise ValueError(f"not a value ({err.msg})") from None
+    except (ArithmeticError, TypeError, ValueError) as err:
+        if isinstance(err, ValueError) and str(err).startswith(("not a", "arithmetic")):
+            raise
+        raise ValueError(f"{type(err).__name__}: {err}") from None
+
+
+#: what yade-batch can put into its unquoted ``sh -c`` line: no blank, quote or shell sign
+_SHELL_WORD = re.compile(r"[A-Za-z0-9_./+,:=@%-]+")
+#: the ``!`` columns a chute table may set (an environment variable; yade-batch's !EXEC,
+#: !SCRIPT, !AFFINITY and !COUNT choose what runs, campaigns/run does that)
+_ENV_NAME = re.compile(r"![A-Za-z_][A-Za-z0-9_]*")
+
+
+def shell_word(text):
+    """True if ``text`` reaches a shell unchanged when unquoted (letters, digits, ``_./+,:=@%-``)."""
+    return bool(_SHELL_WORD.fullmatch(text))
+
+
+def check_env_columns(row):
+    """Refuse (ParamError) a ``!`` column of ``row`` that yade-batch would run or pass to its
+    shell unsafely: a name other than an environment variable's, one of its job-choosing
+    columns, or a value that is not a :func:`shell_word`."""
+    for col, text in row.items():
+        if not col.startswith("!"):
+            continue
+        if not _ENV_NAME.fullmatch(col) or col in ("!EXEC", "!SCRIPT", "!AFFINITY", "!COUNT"):
+            raise params.ParamError(f"column {col!r}: a ! column sets an environment variable "
+                                    f"(e.g. !OMP_NUM_THREADS); this one is not allowed")
+        if not shell_word(text):
+            raise params.ParamError(f"{col}={text!r}: may hold only letters, digits and _./+,:=@%-")
+
+
+def table_path(path):
+    """Refuse (ValueError) a path that a yade-batch table cannot hold as a value: blanks split
+    a cell, ``#`` starts a comment."""
+    if any(ch.isspace() or ch == "#" for ch in path):
+        raise ValueError(f"{path!r} must not contain blanks or '#' (it goes into a "
+                         f"yade-batch table)")
+
+
 def job_params(row):
     """Validated chute parameters of one table row (``!`` columns and ``description`` ignored):
     every range and relation of lib.params.validate, and the contact calibration
     (lib.contact.calibrate: e must be reachable at dtFrac), so that a table is refused before
-    any of its jobs starts, as chute.py would refuse the row."""
+    any of its jobs starts, as chute.py would refuse the row. Values are read by
+    :func:`cell_value`, never run; ``!`` columns are checked by :func:`check_env_columns`."""
+    check_env_columns(row)
     values = {}
     for col, text in row.items():
         if col.startswith("!") or col == "description" or text == "*":
             continue
         try:
-            values[col] = eval(text, dict(math.__dict__))     # as yade.utils.readParamsFromTable
-        except Exception as err:
-            raise params.ParamError(f"{col}={text!r} cannot be evaluated: {err}") from None
+            values[col] = cell_value(text)
+        except ValueError as err:
+            raise params.ParamError(f"{col}={text!r} is refused: {err}") from None
     p = params.validate(params.defaults(values))
     contact.checked_calibration(p["e"], p["kn"], p["ktkn"], p["dtFrac"], p["Dr"])
     return p

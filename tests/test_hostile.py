@@ -24,10 +24,10 @@ def damage(path):
         f.write(b"Z" * 3000)
 
 
-def tool(name, *args, **kw):
+def tool(name, *args, cwd=ROOT, **kw):
     return subprocess.run(["/usr/bin/python3", os.path.join(ROOT, *name.split("/")),
                            *map(str, args)], capture_output=True, text=True, timeout=300,
-                          cwd=ROOT, **kw)
+                          cwd=cwd, **kw)
 
 
 def one_line(res, prefix, *words):
@@ -154,3 +154,94 @@ def test_a_deadline_that_just_passed_is_refused_before_anything(tmp_path):
         assert res.stderr.strip() == "campaigns/run: refused: " + res.stderr.strip().split(
             "refused: ", 1)[1] and words in res.stderr and len(res.stderr.splitlines()) == 1
         assert not (tmp_path / "c").exists()
+
+
+SMOKE = os.path.join(ROOT, "campaigns", "smoke.table")
+
+
+@pytest.mark.yade
+@pytest.mark.parametrize("name", ["x;touch${IFS}PWNED;y", "run(1)", "it's$HOME&`id`|\\"])
+def test_no_character_of_out_reaches_a_shell(tmp_path, name):
+    # yade-batch runs each job through an unquoted sh -c line that named the table and the log
+    # by their paths: ';' ran a command, '(' failed in sh and left the driver waiting forever
+    out = tmp_path / name
+    res = tool("campaigns/run", SMOKE, "--out", out, cwd=tmp_path)
+    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
+    assert not (tmp_path / "PWNED").exists() and not os.path.exists("/tmp/PWNED")
+    assert sorted(f for f in os.listdir(out) if f.endswith(".h5")) == sorted(
+        f"{n}.h5" for n in ("chute-Dr2-Sr0.5-theta22-H6-seed1-L15-kn10000-tEnd4-tAvg2-"
+                            "detectSteady0-sampleEvery0.1",
+                            "chute-Dr2-Sr0-theta22-H6-seed2-L15-kn10000-tEnd4-tAvg2-"
+                            "detectSteady0-sampleEvery0.1"))
+
+
+@pytest.mark.parametrize("out, words", [("a b", "must not contain blanks or '#'"),
+                                        ("a#b", "must not contain blanks or '#'")])
+def test_an_out_a_table_cannot_hold_is_refused_in_one_line(tmp_path, out, words):
+    res = tool("campaigns/run", SMOKE, "--out", tmp_path / out)
+    assert res.returncode == 2 and len(res.stderr.splitlines()) == 1 and words in res.stderr
+    assert not (tmp_path / out).exists()
+
+
+FAKE_BATCH = """#!/bin/sh
+# yade-batch whose job thread died: it prints the traceback and waits forever
+echo "sh: 1: Syntax error: \\"(\\" unexpected" >&2
+cat >&2 <<'EOT'
+Exception ignored in thread started by: <function runJob at 0x7f1fcbaf51c0>
+Traceback (most recent call last):
+  File "/usr/bin/yade-batch", line 302, in runJob
+    if job.exitStatus!=0 and len([l for l in open(job.log) if l.startswith('Yade')])>0: job.exitStatus=0
+                                             ^^^^^^^^^^^^^
+FileNotFoundError: [Errno 2] No such file or directory: 'logs/x.log'
+EOT
+exec sleep 600
+"""
+
+
+def test_a_job_that_never_started_fails_with_the_reason_not_a_hang(tmp_path):
+    bin_ = tmp_path / "bin"
+    bin_.mkdir()
+    (bin_ / "yade-batch").write_text(FAKE_BATCH)
+    os.chmod(bin_ / "yade-batch", 0o755)
+    t0 = time.time()
+    res = tool("campaigns/run", SMOKE, "--out", tmp_path / "c",
+               env=dict(os.environ, PATH=f"{bin_}:{os.environ['PATH']}"))
+    assert time.time() - t0 < 60
+    assert res.returncode == 1, res.stdout + res.stderr
+    assert ("campaigns/run: yade-batch failed (FileNotFoundError: [Errno 2] No such file or "
+            "directory: 'logs/x.log')") in res.stderr
+    assert res.stderr.count("FAILED chute-") == 2 and "no result file" in res.stderr
+    assert subprocess.run(["pgrep", "-f", "exec sleep 600|^sleep 600"]).returncode == 1
+
+
+@pytest.mark.parametrize("cell, words", [
+    ("__import__('os').system('touch${IFS}PWNED')", "theta=\"__import__('os')"),
+    ("open('x').read()", "is refused: not a number"),
+])
+def test_a_table_cell_is_read_never_run(tmp_path, cell, words):
+    t = tmp_path / "t.table"
+    t.write_text(f"theta H\n{cell} 30\n")
+    res = tool("campaigns/run", t, "--out", tmp_path / "c", cwd=tmp_path)
+    assert res.returncode == 2 and len(res.stderr.splitlines()) == 1, res.stderr
+    assert words in res.stderr and "table values are read, not run" in res.stderr
+    assert not (tmp_path / "PWNED").exists() and not (tmp_path / "c").exists()
+
+
+@pytest.mark.parametrize("col, val", [("!OMP_NUM_THREADS", "1;touch${IFS}PWNED"),
+                                      ("!EXEC", "sh"), ("!A;B", "1")])
+def test_a_bang_column_cannot_reach_yade_batch_s_shell(tmp_path, col, val):
+    t = tmp_path / "t.table"
+    t.write_text(f"theta {col}\n20 {val}\n")
+    res = tool("campaigns/run", t, "--out", tmp_path / "c", cwd=tmp_path)
+    assert res.returncode == 2 and len(res.stderr.splitlines()) == 1, res.stderr
+    assert not (tmp_path / "PWNED").exists() and not (tmp_path / "c").exists()
+
+
+def test_cell_values_are_numbers_strings_and_arithmetic():
+    from lib import batch
+    assert batch.cell_value("1e5") == 1e5 and batch.cell_value("'runs/a.h5'") == "runs/a.h5"
+    assert batch.cell_value("2*pi") == pytest.approx(6.283185307) and batch.cell_value("-3") == -3
+    assert batch.cell_value("sqrt(4)") == 2.0 and batch.cell_value("True") is True
+    for bad in ("'a'*10**9", "x", "1+", "().__class__", "[1]", "lambda: 1", "10**400"):
+        with pytest.raises(ValueError):
+            batch.cell_value(bad)
