@@ -245,3 +245,35 @@ def test_cell_values_are_numbers_strings_and_arithmetic():
     for bad in ("'a'*10**9", "x", "1+", "().__class__", "[1]", "lambda: 1", "10**400"):
         with pytest.raises(ValueError):
             batch.cell_value(bad)
+
+
+@pytest.mark.yade
+def test_two_drivers_on_one_folder_never_share_a_row(tmp_path):
+    # the second reported a false FAILED for a row the first ran, and both wrote its log
+    t = tmp_path / "t.table"
+    t.write_text("Dr Sr theta H L detectSteady tEnd tAvg sampleEvery kn seed\n"
+                 "2 0.5 22 6 15 0 30 2 0.1 1e4 1\n"
+                 "= 0 = = = = = = = = 2\n")
+    out = tmp_path / "c"
+    first = subprocess.Popen(["/usr/bin/python3", os.path.join(ROOT, "campaigns", "run"), str(t),
+                              "--out", str(out)], stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True, cwd=ROOT)
+    try:
+        deadline = time.time() + 60
+        while time.time() < deadline and not (
+                (out / "logs").is_dir() and len([f for f in os.listdir(out / "logs")
+                                                 if f.endswith(".lock")]) == 2):
+            time.sleep(0.1)
+        second = tool("campaigns/run", t, "--out", out)
+        o, e = first.communicate(timeout=300)
+    finally:
+        first.kill()
+    assert first.returncode == 0, o[-2000:] + e[-2000:]
+    assert second.returncode == 0, second.stdout + second.stderr
+    assert "FAILED" not in second.stderr and second.stdout.count("(left to it)") == 2
+    assert "0 to run, 2 being run by another campaigns/run" in second.stdout
+    logs = sorted(os.listdir(out / "logs"))
+    assert len(logs) == 2 and all(f.endswith(".log") for f in logs)       # no lock left
+    assert all(b"\0" not in (out / "logs" / f).read_bytes() for f in logs)
+    assert all(results.run_status(out / f) == "complete" for f in os.listdir(out)
+               if f.endswith(".h5"))
