@@ -23,7 +23,7 @@ from .scene import Bed, Grains, Start
 
 __all__ = ["finished", "kind_of", "state", "run_status", "complete", "failed_before",
            "outcome", "ran_to_end", "upgraded", "start_to_npz", "start_from_npz", "bring", "sizes",
-           "unreadable"]
+           "unreadable", "tracked", "committed_problem"]
 
 
 def kind_of(path):
@@ -153,6 +153,38 @@ def unreadable(directory, seen=None):
         if seen[key] is not None:
             bad.append(seen[key])
     return bad
+
+
+def tracked(paths):
+    """The set of ``paths`` that git tracks in the repository each lies in (committed
+    results); empty without git or outside a repository."""
+    import subprocess
+    out = set()
+    by_folder = {}
+    for p in paths:
+        by_folder.setdefault(os.path.dirname(os.path.abspath(p)), []).append(p)
+    for folder, ps in by_folder.items():
+        try:
+            res = subprocess.run(["git", "-C", folder, "ls-files", "-z", "--"]
+                                 + [os.path.basename(p) for p in ps],
+                                 capture_output=True, text=True, timeout=60)
+        except (OSError, subprocess.SubprocessError):
+            continue
+        names = set(res.stdout.split("\0")) if res.returncode == 0 else set()
+        out |= {p for p in ps if os.path.basename(p) in names}
+    return out
+
+
+def committed_problem(path, status):
+    """One line on the committed result ``path`` that a driver would otherwise set aside and
+    run again, its ``status`` (lib.results.run_status, or 'complete but with other
+    parameters ...') saying why: what is wrong and what the user can do."""
+    if status.startswith("failed: unreadable result"):
+        return (f"{path} is a committed result and cannot be read "
+                f"({status[len('failed: unreadable result ('):-1]}): `git checkout -- {path}` "
+                f"restores it")
+    return (f"{path} is a committed result ({status}); it is not moved: `git rm {path}` (or "
+            f"move it) to run it again")
 
 
 def upgraded(run: h5schema.Run, final: Start | None) -> h5schema.Run:

@@ -277,3 +277,63 @@ def test_two_drivers_on_one_folder_never_share_a_row(tmp_path):
     assert all(b"\0" not in (out / "logs" / f).read_bytes() for f in logs)
     assert all(results.run_status(out / f) == "complete" for f in os.listdir(out)
                if f.endswith(".h5"))
+
+
+@pytest.fixture
+def clone(tmp_path):
+    """A copy of this working tree whose files are all committed in a git repository of its
+    own: what a user's clone is, to damage and run the study's commands in."""
+    where = tmp_path / "clone"
+    shutil.copytree(ROOT, where, ignore=shutil.ignore_patterns(
+        ".git", "__pycache__", ".pytest_cache", "runs"))
+    env = dict(os.environ, GIT_AUTHOR_NAME="t", GIT_AUTHOR_EMAIL="t@t", GIT_COMMITTER_NAME="t",
+               GIT_COMMITTER_EMAIL="t@t")
+    for cmd in (["init", "-q"], ["add", "-A"], ["commit", "-q", "-m", "clone"]):
+        subprocess.run(["git", "-C", str(where), *cmd], check=True, env=env,
+                       capture_output=True)
+    return where
+
+
+def git_status(where):
+    return subprocess.run(["git", "-C", str(where), "status", "--porcelain",
+                           "--untracked-files=all"], capture_output=True, text=True).stdout
+
+
+def test_a_damaged_committed_result_stops_the_study_before_anything(clone):
+    # was: exit 0, the committed file moved to failed/ and the docs regenerated without it
+    rel = "campaigns/results/paper/chute-Dr1-Sr0-theta17-H30-seed1.h5"
+    subprocess.run(["truncate", "-s", "100000", str(clone / rel)], check=True)
+    damaged = (clone / rel).read_bytes()
+    for args in ([], ["--until", "+1"], ["--dry-run"]):
+        res = subprocess.run([sys.executable, str(clone / "campaigns" / "reproduce"), *args],
+                             capture_output=True, text=True, timeout=300)
+        assert res.returncode == 2, res.stdout[-2000:] + res.stderr[-2000:]
+        line = one_line(res, "campaigns/reproduce: refused: ", rel, "is a committed result",
+                        "truncated HDF5 file", f"`git checkout -- ")
+        assert "nothing run, nothing regenerated" in res.stderr and line
+        assert git_status(clone) == f" M {rel}\n" and (clone / rel).read_bytes() == damaged
+    # campaigns/run itself never moves a committed result aside either
+    res = tool("campaigns/run", clone / "campaigns" / "paper.table", "--out",
+               clone / "campaigns" / "results" / "paper", cwd=clone)
+    assert res.returncode == 2, res.stdout[-2000:] + res.stderr[-2000:]
+    one_line(res, "campaigns/run: refused: ", rel, "`git checkout -- ")
+    assert git_status(clone) == f" M {rel}\n" and not (clone / "campaigns/results/paper/failed").exists()
+
+
+def test_reproduce_has_its_own_help_and_a_dry_run_that_changes_nothing(clone):
+    # was: --help passed on as the table, then aggregate and study_docs rewrote files
+    reproduce = str(clone / "campaigns" / "reproduce")
+    res = subprocess.run([sys.executable, reproduce, "--help"], capture_output=True, text=True,
+                         timeout=60)
+    assert res.returncode == 0 and res.stdout.startswith("usage: reproduce") and "--dry-run" in res.stdout
+    res = subprocess.run([sys.executable, reproduce, "--dry-run"], capture_output=True,
+                         text=True, timeout=300)
+    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
+    for step in ("== runs: campaigns/run campaigns/paper.table", "== friction laws:",
+                 "== longer-cell runs:", "== then: campaigns/aggregate"):
+        assert step in res.stdout
+    assert "0 to run" in res.stdout
+    assert git_status(clone) == ""
+    res = subprocess.run([sys.executable, reproduce, "--bogus"], capture_output=True, text=True)
+    assert res.returncode == 2 and "unrecognized arguments: --bogus" in res.stderr
+    assert git_status(clone) == ""
