@@ -7,8 +7,10 @@
   ``release_lock`` removes the file on every ordinary exit, refusals included; a holder checks
   after locking that the path still names the file it locked, so removing it cannot let two
   processes in.
-- ``stop_on_signal``: SIGTERM or SIGINT (kill, Ctrl-C, the end of a session) only set a flag,
-  which the run checks between its chunks to save what it has and exit; a second signal kills.
+- ``stop_on_signal``: SIGTERM or SIGINT (kill, Ctrl-C, the end of a session) set a flag and
+  (``on_stop``) pause the simulation, so that the run saves what it has and exits within
+  seconds whatever its chunk length (Python runs a handler only while Python runs: chute.py
+  waits for each chunk in short sleeps); a second signal kills at once.
 """
 from __future__ import annotations
 
@@ -17,7 +19,10 @@ import os
 import signal
 import sys
 
-__all__ = ["hold_lock", "release_lock", "release_all", "stop_on_signal"]
+__all__ = ["hold_lock", "release_lock", "release_all", "stop_on_signal", "STOP_MARK"]
+
+#: what the first SIGTERM makes a run print (lib.slurm's batch shell looks for it in the log)
+STOP_MARK = "received: stopping"
 
 _HELD = []          # open lock files: kept referenced until the process ends
 
@@ -80,18 +85,22 @@ def release_all():
         release_lock(path[:-len(".lock")])
 
 
-def stop_on_signal(run, who):
-    """On SIGTERM or SIGINT set ``run.interrupted`` to the signal's name (the run stops at its
-    next check and keeps what it has); a second signal restores the default and kills at once.
-    ``who`` names the script in the message."""
+def stop_on_signal(run, who, on_stop=None):
+    """On SIGTERM or SIGINT set ``run.interrupted`` to the signal's name and call ``on_stop()``
+    (chute.py: pause the simulation now; without it the run stops at the end of its chunk) so
+    that it keeps what it has and exits; a second signal restores the default and kills at
+    once. ``who`` names the script in the message."""
 
     def handler(signum, frame):
         if run.interrupted is not None:
             signal.signal(signum, signal.SIG_DFL)
             os.kill(os.getpid(), signum)
         run.interrupted = signal.Signals(signum).name
-        print(f"{who}: {run.interrupted} received: stopping at the end of this chunk",
+        print(f"{who}: {run.interrupted} {STOP_MARK} "
+              + ("now: checkpoint, then exit" if on_stop else "at the end of this chunk"),
               file=sys.stderr, flush=True)
+        if on_stop is not None:
+            on_stop()
 
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, handler)

@@ -35,6 +35,7 @@ import subprocess
 import time
 
 from . import batch
+from .runcontrol import STOP_MARK
 
 __all__ = ["parse_time", "format_time", "array_spec", "checkpoint_lead", "choose_time", "limits",
            "array_script", "ramp_script", "final_script", "submit", "parse_squeue",
@@ -44,8 +45,7 @@ __all__ = ["parse_time", "format_time", "array_spec", "checkpoint_lead", "choose
 #: seconds the batch shell waits after a SIGTERM for chute.py's own report of one before it
 #: passes the signal on (a duplicate would kill chute.py without a checkpoint)
 FORWARD_WAIT = 2
-#: what chute.py and ramp.py print on their first SIGTERM (lib.runcontrol.stop_on_signal)
-STOP_MARK = "received: stopping at the end of this chunk"
+#: what chute.py and ramp.py print on their first SIGTERM: lib.runcontrol.STOP_MARK
 #: least checkpoint lead, s: YADE start, the scene's last chunk and the checkpoint write
 MIN_LEAD = 120
 #: SLURM's largest --signal time, s

@@ -518,9 +518,10 @@ def test_sigterm_requeue_resume_and_dependent_jobs(cluster, tmp_path):
 
 def test_the_stop_mark_is_what_the_runs_print():
     """The batch shell recognises chute.py's own SIGTERM by this text (lib.slurm.STOP_MARK)."""
+    from lib import runcontrol
     src = open(os.path.join(ROOT, "lib", "runcontrol.py")).read()
-    assert "received: stopping at the end of this chunk" in src
-    assert slurm.STOP_MARK == "received: stopping at the end of this chunk"
+    assert 'f"{who}: {run.interrupted} {STOP_MARK} "' in src
+    assert slurm.STOP_MARK is runcontrol.STOP_MARK == "received: stopping"
 
 
 STUB_YADE = r'''#!/usr/bin/python3

@@ -92,6 +92,30 @@ def interrupted(tmp_path, name, extra=()):
     return out, args
 
 
+def test_sigterm_stops_a_long_chunk_within_seconds(tmp_path):
+    # the handler ran only between chunks: a run in one long chunk went on to its end
+    out, log = tmp_path / "l.h5", tmp_path / "l.log"
+    args = [a for a in TINY if not a.startswith(("tEnd", "progressEvery"))] + [
+        "tEnd=400", "progressEvery=1", "ckptEvery=1e6"]        # one chunk of a minute or more
+    proc = subprocess.Popen([YADE, "-n", "-j", "1", "-x", CHUTE, *args, f"out={out}"], cwd=ROOT,
+                            stdout=open(log, "w"), stderr=subprocess.STDOUT,
+                            start_new_session=True)
+    deadline = time.time() + 120
+    while "grains," not in log.read_text() and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.1)
+    time.sleep(1.0)
+    t0 = time.time()
+    os.kill(proc.pid, signal.SIGTERM)
+    code = proc.wait(timeout=120)
+    latency = time.time() - t0
+    text = log.read_text()
+    assert code == 4, text[-2000:]
+    assert latency < 5.0, (latency, text[-2000:])                # about 0.5 s here
+    t_stop = float(re.findall(r"checkpoint at t=([\d.]+)", text)[-1])
+    assert 0 < t_stop < 100 and (tmp_path / "l.ckpt.npz").exists()
+    no_lock(tmp_path)
+
+
 def test_an_interrupted_run_resumes_after_its_folder_moved(tmp_path):
     (tmp_path / "a").mkdir()
     out, args = interrupted(tmp_path / "a", "m")

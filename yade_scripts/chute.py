@@ -12,8 +12,8 @@ lost, stopped, precision, overlap warning) are lib.runpolicy's; its files (check
 place, checkpoints, the result) lib.runfiles'. Writes one HDF5 file (lib/h5schema.py)
 atomically. Exit codes: 0 complete (steady or not), 2 refused before anything was built (or no
 usable checkpoint to resume), 3 stopped as numerically broken (the file says why and keeps what
-was measured), 4 interrupted by SIGTERM/SIGINT (a checkpoint was written at the end of the
-current chunk; ``resume=1`` continues), 5 the result could not be written (the finished run is
+was measured), 4 interrupted by SIGTERM/SIGINT (the run pauses at once and writes a
+checkpoint; ``resume=1`` continues; a second signal kills), 5 the result could not be written (the finished run is
 kept in its checkpoint; ``resume=1`` writes the result without simulating again).
 """
 import os
@@ -35,6 +35,8 @@ from lib.profiles import ProfileAccumulator  # noqa: E402
 from yade_scripts import build, state  # noqa: E402
 
 EXIT_REFUSED, EXIT_BROKEN, EXIT_INTERRUPTED, EXIT_UNWRITTEN = 2, 3, 4, 5
+#: seconds between two looks at a running chunk: a signal's handler runs within this
+POLL = 0.05
 
 
 def read_params(argv):
@@ -109,8 +111,10 @@ class Chute:
         last_ckpt = wall0
         while (O.iter < n_total and self.failure is None and not self.policy.precision_reached
                and self.interrupted is None):
-            O.run(min(chunk, n_total - O.iter), True)
-            if self.failure is None:
+            # to the next multiple of chunk: a run stopped by a signal mid-chunk resumes to
+            # the same chunk ends (and checks) as one never stopped
+            self.run_chunk(min(chunk - O.iter % chunk, n_total - O.iter))
+            if self.failure is None and self.interrupted is None:
                 self.check()
             s = self.series
             print(monitor.progress_line(O.time, t_end, time.time() - wall0, t0,
@@ -126,6 +130,20 @@ class Chute:
                 last_ckpt = time.time()
         self.wall_session, self.steps_session = time.time() - wall0, O.iter - iter0
         self.finished = O.iter >= n_total or self.policy.precision_reached
+
+    def run_chunk(self, n):
+        """Run ``n`` steps in YADE's own thread and wait for them in sleeps of POLL s: Python
+        runs a signal's handler only between its own bytecodes, never inside O.run(n, True),
+        so this is what lets a SIGTERM pause the run within a fraction of a second, whatever
+        the chunk's length. Raises if the simulation stopped by itself (an engine raised: YADE
+        printed why)."""
+        target = O.iter + n
+        O.run(n, False)
+        while O.running:
+            time.sleep(POLL)
+        if O.iter < target and self.failure is None and self.interrupted is None:
+            raise RuntimeError(f"the simulation stopped at step {O.iter} of {target} (an "
+                               f"engine raised: its traceback is above)")
 
     def save(self, ckpts, wall, finished=None):
         """Checkpoint: the scene, then the sidecar naming it; ``finished`` (dict: status and
@@ -193,7 +211,7 @@ def main(argv):
               f"{meta['N_bed']} bed disks, deposit nu={meta['nu_deposit']:.3f}, cell "
               f"{cell.lx:g} x {cell.ly:.4g} x {cell.lz:.3g}", flush=True)
     __main__.chute_run = chute                     # the PyRunner's command refers to it
-    stop_on_signal(chute, "chute.py")     # checkpoint and exit 4 instead of losing work
+    stop_on_signal(chute, "chute.py", O.pause)     # checkpoint and exit 4 instead of losing work
     O.timingEnabled = bool(p["timing"])
     if done:                    # the run was finished but its result not written
         print(f"chute: the run was finished at t={O.time:.5g}: writing its result", flush=True)
