@@ -16,14 +16,14 @@ import glob
 import os
 import shutil
 
-import h5py
 import numpy as np
 
 from . import h5schema, inputs, summary
 from .scene import Bed, Grains, Start
 
 __all__ = ["finished", "kind_of", "state", "run_status", "complete", "failed_before",
-           "outcome", "ran_to_end", "upgraded", "start_to_npz", "start_from_npz", "bring", "sizes"]
+           "outcome", "ran_to_end", "upgraded", "start_to_npz", "start_from_npz", "bring", "sizes",
+           "unreadable", "tracked", "committed_problem"]
 
 
 def kind_of(path):
@@ -107,12 +107,84 @@ def finished(directory):
         kind = kind_of(p)
         if kind is None:
             continue
-        with h5py.File(p, "r") as f:
-            status = f.attrs.get("status", "")
+        try:
+            with h5schema.opened(p) as f:
+                status = f.attrs.get("status", "")
+        except h5schema.Unreadable:
+            continue
         status = status.decode() if isinstance(status, bytes) else str(status)
         if status == "complete" or status.startswith("failed"):
             out.append(p)
     return out
+
+
+def unreadable(directory, seen=None):
+    """[lib.inputs.BadInput] of the files directly in ``directory`` and its ``ramps/`` that are
+    named as results (``*.h5``, not a temporary or a summary table) but cannot be read whole as
+    a chute or theta-ramp result (damaged, truncated, foreign): what a folder's readers must
+    report instead of passing over (a campaign table, ``kind`` 'campaign table', is not one).
+    ``seen``, a dict kept by a caller that asks again (a watch), remembers each file's verdict
+    by (path, size, mtime), so that a file is read again only once it has changed."""
+    paths = glob.glob(os.path.join(directory, "*.h5")) + glob.glob(
+        os.path.join(directory, "ramps", "*.h5"))
+    bad = []
+    for p in sorted(paths):
+        name = os.path.basename(p)
+        if name.startswith((".tmp", "summary")):
+            continue
+        try:
+            st = os.stat(p)
+        except FileNotFoundError:
+            continue
+        key = (p, st.st_size, st.st_mtime_ns)
+        if seen is None or key not in seen:
+            verdict = None
+            try:
+                kind = inputs.kind_of(p)
+                if kind == "theta ramp":
+                    inputs.read_ramp(p)
+                elif kind != "campaign table":
+                    inputs.read_run(p)
+            except inputs.BadInput as err:
+                verdict = err
+            if seen is None:
+                seen = {}
+            seen[key] = verdict
+        if seen[key] is not None:
+            bad.append(seen[key])
+    return bad
+
+
+def tracked(paths):
+    """The set of ``paths`` that git tracks in the repository each lies in (committed
+    results); empty without git or outside a repository."""
+    import subprocess
+    out = set()
+    by_folder = {}
+    for p in paths:
+        by_folder.setdefault(os.path.dirname(os.path.abspath(p)), []).append(p)
+    for folder, ps in by_folder.items():
+        try:
+            res = subprocess.run(["git", "-C", folder, "ls-files", "-z", "--"]
+                                 + [os.path.basename(p) for p in ps],
+                                 capture_output=True, text=True, timeout=60)
+        except (OSError, subprocess.SubprocessError):
+            continue
+        names = set(res.stdout.split("\0")) if res.returncode == 0 else set()
+        out |= {p for p in ps if os.path.basename(p) in names}
+    return out
+
+
+def committed_problem(path, status):
+    """One line on the committed result ``path`` that a driver would otherwise set aside and
+    run again, its ``status`` (lib.results.run_status, or 'complete but with other
+    parameters ...') saying why: what is wrong and what the user can do."""
+    if status.startswith("failed: unreadable result"):
+        return (f"{path} is a committed result and cannot be read "
+                f"({status[len('failed: unreadable result ('):-1]}): `git checkout -- {path}` "
+                f"restores it")
+    return (f"{path} is a committed result ({status}); it is not moved: `git rm {path}` (or "
+            f"move it) to run it again")
 
 
 def upgraded(run: h5schema.Run, final: Start | None) -> h5schema.Run:

@@ -41,7 +41,8 @@ __all__ = ["checked_params", "check_out", "existing", "start_of_init", "InitStar
            "i_d_from", "write_result", "guarded_write", "result_bytes", "WriteFailure", "FAIL_WRITE_ENV",
            "git_commit"]
 
-#: set to anything in the environment, the result writer fails as a full disk would (tests)
+#: set in the environment, the result writer fails as a full disk would (tests); set to an
+#: errno name (EIO, EDQUOT, EFBIG) it fails with that error instead
 FAIL_WRITE_ENV = "CHUTE_FAIL_WRITE"
 
 
@@ -148,6 +149,10 @@ def read_result(path, what):
 
 
 # --- 2. checkpoints
+#: what a checkpoint's record (its sidecar's ``info``) must hold for a run to resume from it
+CHECKPOINT_INFO = ("p", "meta", "cell", "wall", "iter", "t", "scene")
+
+
 @dataclasses.dataclass
 class Saved:
     """One readable checkpoint: its sidecar's ``info`` (JSON dict), ``arrays`` (name -> array)
@@ -270,7 +275,15 @@ class Checkpoints:
                     pass
         except (OSError, EOFError, zlib.error) as err:
             return f"its scene {scene} is damaged ({err})"
-        return Saved(sidecar=sidecar, info=info, arrays=arrays, scene=scene)
+        saved = Saved(sidecar=sidecar, info=info, arrays=arrays, scene=scene)
+        lacks = [k for k in CHECKPOINT_INFO if k not in info]
+        if lacks:
+            return f"unreadable (its record lacks {', '.join(lacks)})"
+        try:                            # every array a resume restores is there
+            saved.accumulator(), saved.series()
+        except Exception as err:
+            return f"unreadable (its arrays: {type(err).__name__}: {_first_line(err)})"
+        return saved
 
     def readable(self):
         """(usable checkpoints, newest first: [Saved], problems: ['<file>: <why>']) of the
@@ -421,12 +434,15 @@ def write_result(out, run, overwrite):
 
 def guarded_write(out, write, need):
     """``write()`` the file ``out`` once ``need`` bytes are known to be free in its folder:
-    HDF5 meeting a full disk may crash the process instead of raising. Any failure is raised as
-    :class:`WriteFailure`. With ``$CHUTE_FAIL_WRITE`` set it fails as a full disk would (tests
-    of what a run keeps when its result cannot be written)."""
+    HDF5 meeting a full disk may crash the process instead of raising. Any failure (a full disk,
+    the file size limit, a quota, an I/O error; lib.h5schema writes the bytes itself, so each
+    is an OSError) is raised as :class:`WriteFailure`. With ``$CHUTE_FAIL_WRITE`` set it fails
+    as a full disk would, or with the errno it names (tests of what a run keeps when its result
+    cannot be written)."""
     try:
-        if os.environ.get(FAIL_WRITE_ENV):
-            raise OSError(errno.ENOSPC, f"injected by ${FAIL_WRITE_ENV}")
+        inject = os.environ.get(FAIL_WRITE_ENV)
+        if inject:
+            raise OSError(getattr(errno, inject, errno.ENOSPC), f"injected by ${FAIL_WRITE_ENV}")
         folder = os.path.dirname(os.path.abspath(out))
         st = os.statvfs(folder)
         free = st.f_bavail * st.f_frsize
@@ -437,7 +453,8 @@ def guarded_write(out, write, need):
     except (OSError, RuntimeError) as err:      # h5py raises RuntimeError for some I/O errors
         errno_ = getattr(err, "errno", None)
         why = os.strerror(errno_) if errno_ else _first_line(err)
-        if errno_ and err.strerror and not err.strerror.startswith(("[Errno", "Can't", "Unable")):
+        if (errno_ and err.strerror and err.strerror != why
+                and not err.strerror.startswith(("[Errno", "Can't", "Unable"))):
             why += f": {err.strerror}"          # our own detail (free space, injection)
         raise WriteFailure(f"the result {out} could not be written ({why})") from None
 

@@ -14,6 +14,7 @@ import pytest
 
 from lib import h5schema, runfiles
 from tests.conftest import ROOT, YADE, run_yade
+from tests.test_hostile import COMMITTED, damage
 
 pytestmark = pytest.mark.yade
 
@@ -89,6 +90,30 @@ def interrupted(tmp_path, name, extra=()):
     os.kill(proc.pid, signal.SIGTERM)
     assert proc.wait(timeout=120) == 4, log.read_text()[-2000:]
     return out, args
+
+
+def test_sigterm_stops_a_long_chunk_within_seconds(tmp_path):
+    # the handler ran only between chunks: a run in one long chunk went on to its end
+    out, log = tmp_path / "l.h5", tmp_path / "l.log"
+    args = [a for a in TINY if not a.startswith(("tEnd", "progressEvery"))] + [
+        "tEnd=400", "progressEvery=1", "ckptEvery=1e6"]        # one chunk of a minute or more
+    proc = subprocess.Popen([YADE, "-n", "-j", "1", "-x", CHUTE, *args, f"out={out}"], cwd=ROOT,
+                            stdout=open(log, "w"), stderr=subprocess.STDOUT,
+                            start_new_session=True)
+    deadline = time.time() + 120
+    while "grains," not in log.read_text() and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.1)
+    time.sleep(1.0)
+    t0 = time.time()
+    os.kill(proc.pid, signal.SIGTERM)
+    code = proc.wait(timeout=120)
+    latency = time.time() - t0
+    text = log.read_text()
+    assert code == 4, text[-2000:]
+    assert latency < 5.0, (latency, text[-2000:])                # about 0.5 s here
+    t_stop = float(re.findall(r"checkpoint at t=([\d.]+)", text)[-1])
+    assert 0 < t_stop < 100 and (tmp_path / "l.ckpt.npz").exists()
+    no_lock(tmp_path)
 
 
 def test_an_interrupted_run_resumes_after_its_folder_moved(tmp_path):
@@ -187,6 +212,20 @@ def test_a_full_disk_at_the_end_exits_5_and_keeps_what_it_can(tmp_path, tmpfs):
     assert not [f for f in os.listdir(tiny) if "tmp" in f or f.endswith(".lock")]
 
 
+def test_a_file_size_limit_at_the_end_exits_5_and_leaves_no_lock(tmp_path):
+    # ulimit -f: EFBIG, not ENOSPC (the checkpoints fit, the result does not)
+    out = tmp_path / "r.h5"
+    cmd = " ".join([YADE, "-n", "-j", "1", "-x", CHUTE, *TINY, f"out={out}"])
+    res = subprocess.run(["sh", "-c", f"ulimit -f 80; exec {cmd}"], capture_output=True,
+                         text=True, timeout=300, cwd=ROOT, env=dict(os.environ, OMP_NUM_THREADS="1"))
+    assert res.returncode == 5, res.stdout[-1500:] + res.stderr[-1500:]
+    last = [ln for ln in res.stderr.splitlines() if ln.startswith("chute.py:")][-1]
+    assert f"the result {out} could not be written (File too large)" in last
+    assert "the finished run is kept in its checkpoint" in last and "Traceback" not in res.stderr
+    assert not out.exists() and not [f for f in os.listdir(tmp_path) if "tmp" in f]
+    no_lock(tmp_path)
+
+
 @pytest.mark.parametrize("args, words", [
     (["e=1e-6"], ["e=1e-06 is outside [0.00062, 1)", "at dtFrac=0.1, e must be in [0.033, 1)"]),
     (["theta=20", "theta=25"], ["theta is given twice (theta=20, theta=25)"]),
@@ -203,13 +242,30 @@ def test_refusals_after_the_lock_leave_no_lock(tmp_path):
     assert sorted(os.listdir(tmp_path)) == ["r.h5"] and out.read_bytes() == b"precious"
 
 
-@pytest.mark.parametrize("case", ["truncated", "text"])
+@pytest.mark.parametrize("case", ["truncated", "text", "overwritten"])
 def test_a_bad_init_file_is_refused_naming_init(tmp_path, case):
     good = tmp_path / "good.h5"
     with h5py.File(good, "w") as f:
         f["x"] = np.arange(20000.0)
     bad = tmp_path / "bad.h5"
     bad.write_bytes(good.read_bytes()[:2000] if case == "truncated" else b"hello\n")
-    words = {"truncated": "truncated HDF5 file (2000 of", "text": "not an HDF5 file"}[case]
+    if case == "overwritten":
+        shutil.copyfile(COMMITTED, bad)
+        damage(bad)
+    words = {"truncated": "truncated HDF5 file (2000 of", "text": "not an HDF5 file",
+             "overwritten": "damaged HDF5 file"}[case]
     refused(chute(*TINY, f"init={bad}", f"out={tmp_path / 'r.h5'}"), f"init={bad}: {words}")
+    no_lock(tmp_path)
+
+
+def test_a_damaged_ramp_source_is_refused_naming_source(tmp_path):
+    bad = tmp_path / "src.h5"
+    shutil.copyfile(COMMITTED, bad)
+    damage(bad)
+    res = run_yade("yade_scripts/ramp.py", f"source={bad}", "rate=0.01", "thetaEnd=18",
+                   f"out={tmp_path / 'r.h5'}")
+    assert res.returncode == 2, res.stdout[-1500:] + res.stderr[-1500:]
+    lines = [ln for ln in res.stderr.splitlines() if ln.startswith("ramp.py:")]
+    assert len(lines) == 1 and f"refused: source={bad}: damaged HDF5 file" in lines[0], res.stderr
+    assert "Traceback" not in res.stderr
     no_lock(tmp_path)
