@@ -76,18 +76,25 @@ def test_keep_reports_a_damaged_result_brings_the_others_and_its_watch_goes_on(f
     one_line(res, f"keep: {folder / 'bad.h5'}: ", "damaged HDF5 file", "neither brought")
     assert sorted(os.listdir(dest)) == ["good.h5"]
     # a watch: the damaged file is reported once, a result that ends later is still brought
-    pid = int(subprocess.run(["sh", "-c", "sleep 4 >/dev/null & echo $!"], capture_output=True,
-                             text=True).stdout)          # not our child: no zombie stays alive
+    # the watched job: a process of ours that ends when the later result has been brought, so
+    # that a slow machine cannot end the watch first
+    job = subprocess.Popen(["sleep", "120"])
     watch = subprocess.Popen(["/usr/bin/python3", os.path.join(ROOT, "campaigns", "keep"),
                               str(folder), "--into", str(dest), "--watch", "0.5", "--while-pid",
-                              str(pid)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              str(job.pid)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                              text=True, cwd=ROOT)
     time.sleep(1.5)
     shutil.copyfile(GOOD, folder / "later.h5")
     try:
+        deadline = time.time() + 60
+        while not (dest / "later.h5").exists() and time.time() < deadline:
+            time.sleep(0.2)
+        job.kill()
+        job.wait()
         out, err = watch.communicate(timeout=60)
     finally:
         watch.kill()
+        job.kill()
     assert watch.returncode == 2, out + err
     assert err.count("bad.h5") == 1 and "Traceback" not in err
     assert sorted(os.listdir(dest)) == ["good.h5", "later.h5"]
