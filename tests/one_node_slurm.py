@@ -7,7 +7,10 @@ and entered with ``nsenter``) is what keeps every listener unreachable from outs
 glibc's ``getaddrinfo(AI_ADDRCONFIG)`` ignores loopback addresses and both daemons die with
 ``Unable to resolve "(null)"``; one documentation address on lo (192.0.2.1/32) fixes that.
 A requeued job waits ``cred_expire`` seconds before it may start again (SLURM's default 120 s;
-10 s here, so that the requeue test takes seconds). munged gets its own key, socket, pid, log and seed files and slurm.conf names the socket, so
+10 s here, so that the requeue test takes seconds). A job of partition ``urgent`` preempts
+jobs of the default partition ``test`` (``PreemptType=preempt/partition_prio``,
+``PreemptMode=REQUEUE``: a preempted job gets SIGTERM, then SIGKILL after ``KillWait``, 10 s
+here, and is requeued by SLURM), as a site's high-priority partition does. munged gets its own key, socket, pid, log and seed files and slurm.conf names the socket, so
 nothing under /etc is read or written. All state, spool, pid and log files live in one
 temporary directory, removed by :meth:`Cluster.stop`. There is no slurmdbd: accounting is off
 (``sacct`` does not work) and ``jobcomp/filetxt`` records every finished job in one line.
@@ -86,8 +89,11 @@ MinJobAge=300
 KillWait=10
 MaxArraySize=10001
 SchedulerParameters=sched_interval=2
+PreemptType=preempt/partition_prio
+PreemptMode=REQUEUE
 NodeName={host} NodeAddr=127.0.0.1 CPUs={cpus} State=UNKNOWN
-PartitionName=test Nodes={host} Default=YES MaxTime=INFINITE State=UP
+PartitionName=test Nodes={host} Default=YES MaxTime=INFINITE State=UP PriorityTier=1
+PartitionName=urgent Nodes={host} MaxTime=INFINITE State=UP PriorityTier=2 PreemptMode=OFF
 """
 
 
