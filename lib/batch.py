@@ -15,13 +15,19 @@ import os
 from . import contact, params
 
 __all__ = ["read_table", "job_params", "job_name", "table_row", "result_name", "write_table",
-           "differing_params", "job_cost", "cost_left", "ramp_cost", "RATE"]
+           "differing_params", "job_cost", "cost_left", "ramp_cost", "RATE", "measured_rate",
+           "calibrated_rate", "COMMITTED"]
 
 #: particle-steps per second of one core (3.0e6: measured at the default contacts and step on
 #: the development machine with the other core busy, single-threaded YADE 2023.02a, including
 #: sampling: 2.9e6 for 1508 grains, 3.2e6 for 801; benchmarks/mono.table and bi.table, rows
 #: kn1e5-dt0.1)
 RATE = 3.0e6
+
+#: the committed results whose measured speed calibrates the cost model of campaigns/estimate
+#: and of the SLURM time limits (:func:`calibrated_rate`): the paper's runs, campaigns/keep
+COMMITTED = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                         "campaigns", "results", "paper")
 
 
 def read_table(path):
@@ -191,3 +197,42 @@ def ramp_cost(p, rate_deg, theta_end, rate=RATE):
     |theta_end - theta| / |rate_deg| t0."""
     n, steps, sec = job_cost(p, rate)
     return sec * abs(theta_end - p["theta"]) / abs(rate_deg) / p["tEnd"]
+
+
+def measured_rate(rates):
+    """The median of measured particle-steps per second ``rates`` (1/s; NaN and non-positive
+    values left out), or None if none is usable: robust to the few runs that shared their core
+    with more than one other job."""
+    import numpy as np
+    x = np.asarray([float(r) for r in rates], dtype=float)
+    x = x[np.isfinite(x) & (x > 0)]
+    return float(np.median(x)) if x.size else None
+
+
+_CALIBRATED = {}
+
+
+def calibrated_rate(folder=COMMITTED):
+    """Particle-steps per second of one core that the runs in ``folder`` actually reached:
+    :func:`measured_rate` of the ``particle_steps_per_s`` attribute (grains x time steps / wall
+    s of a run's last session, lib.runfiles) of every complete chute result there (the
+    committed results by default: 82 runs, median 2.35e6, against the unloaded 3.0e6 of
+    :data:`RATE`: they ran two at a time on a 2-core machine doing other work). :data:`RATE`
+    if the folder has none. Read once per folder and process."""
+    if folder not in _CALIBRATED:
+        import glob
+        import h5py
+        rates = []
+        for path in sorted(glob.glob(os.path.join(folder, "*.h5"))):
+            try:                        # two root attributes only (lib.h5schema names them)
+                with h5py.File(path, "r") as f:
+                    status = f.attrs.get("status")
+                    rate = f.attrs.get("particle_steps_per_s")
+            except OSError:
+                continue                # not a result (a temporary, a damaged file)
+            if isinstance(status, bytes):
+                status = status.decode()
+            if status == "complete" and rate is not None:
+                rates.append(rate)
+        _CALIBRATED[folder] = measured_rate(rates) or RATE
+    return _CALIBRATED[folder]
