@@ -1,28 +1,43 @@
-"""Campaign tables on a SLURM cluster: one job-array task per table row, dependent jobs, status.
+"""Campaign tables on a SLURM cluster: job-array tasks of one or a few table rows, dependent
+jobs, status.
 
 ``campaigns/run TABLE --out DIR --slurm`` validates and names the rows exactly as the
 yade-batch path does, writes the pending rows to a yade-batch table of this submission
-(DIR/slurm/jobs-<stamp>.table) and submits one array (:func:`array_script`). Array task i runs
-line i + 2 of that table as yade-batch runs a line: ``YADE_BATCH=TABLE:LINE`` with the job
-directory DIR as working directory, ``chute.py`` through ``tools/yade`` (listeners on loopback),
-one thread, its output appended to DIR/logs/<name>.log. The parameter values therefore reach
-chute.py through YADE's own table reader, as under yade-batch, including ``resume=1`` and ``out``.
+(DIR/slurm/jobs-<stamp>.table) and submits one array (:func:`array_script`, a bash script:
+a site's ``--setup 'module load …'`` needs bash). Array task k runs line k + 2 of that table
+(``--pack K``: lines k K + 2 … k K + K + 1, side by side on K cores of one node) as yade-batch
+runs a line: ``YADE_BATCH=TABLE:LINE`` with the job directory DIR as working directory,
+``chute.py`` through ``tools/yade`` (listeners on loopback), one thread, its output appended
+to DIR/logs/<name>.log. The parameter values therefore reach chute.py through YADE's own
+table reader, as under yade-batch, including ``resume=1`` and ``out``.
 
-Preemption and time limits. ``--signal=B:TERM@LEAD`` has SLURM send SIGTERM to the batch
-shell LEAD seconds before the time limit; the shell passes it on to chute.py, which finishes its
-chunk, checkpoints and exits 4; the shell then requeues its own task (``scontrol requeue``),
-and the task starts again with ``resume=1`` from the checkpoint. The shell, not chute.py, is
-signalled because ``--signal`` without ``B:`` and ``scancel --signal=TERM`` without ``--batch``
-or ``--full`` reach only job steps, and a task without ``srun`` has none (tested: nothing is
-signalled). Some deliveries (``scancel --full``, preemption) signal every process of the job;
-chute.py takes a second SIGTERM as "kill at once", so the shell passes the signal on only if
-chute.py has not reported one of its own in the log within :data:`FORWARD_WAIT` s.
+Stops. Only a stop that SLURM or the time limit asked for may bring a task back:
+
+- the time limit: ``--signal=B:USR1@LEAD`` has SLURM send SIGUSR1 to the batch shell alone
+  LEAD seconds before the limit (and at a preemption where the site sets
+  ``SlurmctldParameters=preempt_send_user_signal``); the shell passes SIGTERM on to chute.py,
+  which checkpoints and exits 4, and the shell requeues its own task (``scontrol requeue``);
+  the task starts again with ``resume=1`` from the checkpoint;
+- a preemption (``PreemptMode=REQUEUE``) and ``scontrol requeue``: SLURM sends SIGTERM to
+  every process of the task and requeues it itself (the task is ``--requeue``);
+- a user's ``scancel``: SIGTERM to every process of the task too, and nothing requeues it:
+  chute.py checkpoints and exits 4, the task ends cancelled, and submitting the table again
+  resumes the row from its checkpoint.
+
+So the batch shell requeues only after SIGUSR1, and the exit record it writes says which
+signal stopped the task (``stop=USR1`` or ``stop=TERM``). The shell, not chute.py, gets the
+warning because ``--signal`` without ``B:`` and ``scancel --signal`` without ``--batch`` or
+``--full`` reach only job steps, and a task without ``srun`` has none (tested). Where the
+scheduler signalled chute.py itself (every SIGTERM above), a second SIGTERM would kill it
+without a checkpoint, so the shell passes a signal on only if chute.py has not reported one of
+its own in the log within :data:`FORWARD_WAIT` s.
 
 No accounting is assumed (a cluster without slurmdbd has no ``sacct``; the one-node test cluster
 has none): ``campaigns/status`` classifies a row from its result file, ``squeue`` (pending,
-running) and the exit record each task writes when it ends (DIR/slurm/tasks/<name>.exit).
-``sacct`` is used only to name how a task ended that wrote no exit record (time limit, memory),
-when it works.
+running) and the start and exit records each task writes for each row
+(DIR/slurm/tasks/<name>.start, .exit: the task, SLURM's restart count, the exit status and the
+stopping signal), keeping only an exit record of the row's latest attempt. ``sacct`` is used
+only to name how a task ended that wrote no exit record (time limit, memory), when it works.
 """
 from __future__ import annotations
 
@@ -38,8 +53,8 @@ from . import batch
 
 __all__ = ["parse_time", "format_time", "array_spec", "checkpoint_lead", "choose_time", "limits",
            "array_script", "ramp_script", "final_script", "submit", "parse_squeue",
-           "parse_jobcomp", "parse_exit_record", "classify", "wall_time", "queue",
-           "SlurmError"]
+           "parse_jobcomp", "parse_exit_record", "parse_start_record", "latest_exit",
+           "classify", "wall_time", "critical_chain", "queue", "SlurmError"]
 
 #: seconds the batch shell waits after a SIGTERM for chute.py's own report of one before it
 #: passes the signal on (a duplicate would kill chute.py without a checkpoint)
@@ -63,12 +78,13 @@ class SlurmError(ValueError):
 _TIME = re.compile(r"^(?:(\d+)-)?(\d+)(?::(\d+))?(?::(\d+))?$")
 
 
-def parse_time(text):
+def parse_time(text, option="--time"):
     """Seconds of a SLURM time limit: ``M``, ``M:S``, ``H:M:S``, ``D-H``, ``D-H:M``, ``D-H:M:S``
-    (sbatch --time's formats). Raises SlurmError naming the value otherwise."""
+    (sbatch --time's formats). Raises SlurmError naming ``option`` and the value otherwise."""
     m = _TIME.match(str(text).strip())
     if not m:
-        raise SlurmError(f"--time {text!r} is not a SLURM time (M, M:S, H:M:S, D-H, D-H:M, D-H:M:S)")
+        raise SlurmError(f"{option} {text!r} is not a SLURM time (M, M:S, H:M:S, D-H, D-H:M, "
+                         f"D-H:M:S)")
     d, a, b, c = m.groups()
     a, b, c = int(a), (int(b) if b else None), (int(c) if c else None)
     if d is None:
@@ -81,7 +97,7 @@ def parse_time(text):
     else:
         s = 86400 * int(d) + 3600 * a + 60 * (b or 0) + (c or 0)
     if s <= 0:
-        raise SlurmError(f"--time {text!r} must be positive")
+        raise SlurmError(f"{option} {text!r} must be positive")
     return s
 
 
@@ -118,10 +134,11 @@ def choose_time(cost_s, lead_s, margin=1.25, site_max_s=None):
     return min(s, site_max_s) if site_max_s else s
 
 
-def _sbatch_header(job_name, output, time_s, partition, extra, more=()):
-    lines = ["#!/bin/sh", f"#SBATCH --job-name={job_name}", "#SBATCH --ntasks=1",
-             "#SBATCH --cpus-per-task=1", f"#SBATCH --time={format_time(time_s)}",
-             f"#SBATCH --output={output}", "#SBATCH --open-mode=append", *more]
+def _sbatch_header(job_name, output, time_s, partition, extra, more=(), cpus=1):
+    lines = ["#!/bin/bash", f"#SBATCH --job-name={job_name}", "#SBATCH --nodes=1",
+             "#SBATCH --ntasks=1", f"#SBATCH --cpus-per-task={cpus}",
+             f"#SBATCH --time={format_time(time_s)}", f"#SBATCH --output={output}",
+             "#SBATCH --open-mode=append", *more]
     if partition:
         lines.append(f"#SBATCH --partition={partition}")
     lines += [f"#SBATCH {arg}" for arg in extra]
@@ -134,72 +151,174 @@ def _check_extra(extra):
             raise SlurmError(f"--sbatch-arg {arg!r} must be one sbatch option such as --account=X")
 
 
+def _check_setup(setup):
+    for line in setup:
+        if "\n" in line or not line.strip():
+            raise SlurmError(f"--setup {line!r} must be one non-empty shell line")
+
+
+#: the exit record's fields, in order (parse_exit_record): chute.py's (or the setup line's) exit
+#: status, the job and task ids, SLURM's restart count of the attempt, the first signal the
+#: batch shell received (USR1: the time limit near; TERM or INT: a stop that is not the time
+#: limit's), what ended (run or setup) and when
+EXIT_FIELDS = ("exit", "job", "array", "restarts", "stop", "stage", "end")
+
+
+def _record_fn():
+    """Shell functions writing a row's start and exit records (atomically: temporary, mv)."""
+    return r"""attempt() {
+    printf 'job=%s array=%s restarts=%s start=%s\n' "${SLURM_JOB_ID:-}" "$task" \
+        "${SLURM_RESTART_COUNT:-0}" "$(date -u +%Y-%m-%dT%H:%M:%SZ)" > "$1.tmp" && mv "$1.tmp" "$1"
+}
+record() {   # FILE CODE STAGE
+    printf 'exit=%s job=%s array=%s restarts=%s stop=%s stage=%s end=%s\n' "$2" \
+        "${SLURM_JOB_ID:-}" "$task" "${SLURM_RESTART_COUNT:-0}" "$stop" "$3" \
+        "$(date -u +%Y-%m-%dT%H:%M:%SZ)" > "$1.tmp" && mv "$1.tmp" "$1"
+}"""
+
+
 def _exit_record(path_expr):
-    return ('printf "exit=%s job=%s array=%s restarts=%s end=%s\\n" "$code" "${SLURM_JOB_ID:-}" '
-            '"${SLURM_ARRAY_JOB_ID:-}_${SLURM_ARRAY_TASK_ID:-}" "${SLURM_RESTART_COUNT:-0}" '
-            f'"$(date -u +%Y-%m-%dT%H:%M:%SZ)" > {path_expr}.tmp && mv {path_expr}.tmp {path_expr}')
+    return ('printf "exit=%s job=%s array=%s restarts=%s stop= stage=%s end=%s\\n" "$code" '
+            '"${SLURM_JOB_ID:-}" "${SLURM_ARRAY_JOB_ID:-}_${SLURM_ARRAY_TASK_ID:-}" '
+            '"${SLURM_RESTART_COUNT:-0}" "${stage:-run}" "$(date -u +%Y-%m-%dT%H:%M:%SZ)" '
+            f'> {path_expr}.tmp && mv {path_expr}.tmp {path_expr}')
+
+
+def _setup_or_record(setup, path_expr):
+    """--setup lines for a ramp or figures job: a failing one writes the exit record and ends."""
+    fail = (f'{{\n    echo "setup line failed (exit $sc): $1" >&2\n    code=$sc stage=setup\n'
+            f'    {_exit_record(path_expr)}\n    exit "$sc"\n}}')
+    return f"setup_failed() {fail}\n" + _setup_lines(setup, "setup_failed")
+
+
+def _setup_lines(setup, on_fail):
+    """Each --setup line run in the job's own bash (so that ``module`` changes its environment),
+    its output into the job's SLURM output; a failing line stops the job (``on_fail LINE CODE``)
+    instead of letting it go on with whatever is on PATH."""
+    q = shlex.quote
+    out = []
+    for line in setup:
+        out.append(f"{{ {line}\n}}; sc=$?; [ \"$sc\" -eq 0 ] || {on_fail} {q(line)} \"$sc\"")
+    return "\n".join(out)
 
 
 def array_script(*, root, out, jobs_table, names, array, time_s, lead_s, partition=None,
-                 extra=(), setup=(), python="/usr/bin/python3"):
-    """The sbatch script of one campaign submission: task i runs line i + 2 of ``jobs_table``
-    (a yade-batch table whose rows are the campaign's pending jobs, in the order of ``names``)
-    as yade-batch would, in ``out``, single-threaded, logging to out/logs/<name>.log.
-    ``setup`` are shell lines run first (a site's ``module load``); ``extra`` sbatch options."""
+                 extra=(), setup=(), python="/usr/bin/python3", pack=1):
+    """The sbatch script of one campaign submission: rows k*pack … k*pack + pack - 1 of
+    ``names`` (the order of the rows of ``jobs_table``, a yade-batch table of the campaign's
+    pending jobs) run in array task k, each as yade-batch runs a line (``YADE_BATCH=TABLE:LINE``)
+    in ``out``, single-threaded, side by side on ``pack`` cores of one node, each logging to
+    out/logs/<name>.log. ``setup`` are shell lines run first (a site's ``module load``, in bash);
+    ``extra`` sbatch options.
+
+    Stops: SLURM sends ``--signal=B:USR1@lead_s`` to the batch shell only, lead_s s before the
+    time limit (and at a preemption where the site sets ``preempt_send_user_signal``); the
+    shell passes SIGTERM on to the runs, which checkpoint and exit 4, and then requeues its own
+    task (``scontrol requeue``). Any other stop arrives as SIGTERM (``scancel``, ``scontrol
+    requeue``, a preemption, the time limit itself): the shell passes it on where a run did not
+    get it from SLURM as well, and does not requeue, so a user's ``scancel`` ends the task with
+    its checkpoint kept, and SLURM itself requeues the task after a preemption in
+    ``PreemptMode=REQUEUE`` and after ``scontrol requeue``. A row whose run completed in an
+    earlier attempt of the task is not run again."""
     _check_extra(extra)
+    _check_setup(setup)
+    if pack < 1:
+        raise SlurmError(f"--pack must be at least 1, got {pack}")
     q = shlex.quote
     head = _sbatch_header(f"chute:{os.path.basename(out)}", f"{out}/logs/slurm-%A_%a.out",
                           time_s, partition, extra,
                           [f"#SBATCH --array={array}", "#SBATCH --requeue",
-                           f"#SBATCH --signal=B:TERM@{lead_s}"])
-    cases = "\n".join(f"    {i}) name={q(n)} ;;" for i, n in enumerate(names))
+                           f"#SBATCH --signal=B:USR1@{lead_s}"], cpus=pack)
+    listed = " \\\n    ".join(q(n) for n in names)
     body = f"""
-# One task per pending row of the campaign: task i runs line i+2 of the yade-batch table
-# below exactly as yade-batch runs a line (YADE_BATCH=TABLE:LINE, one thread, in the results
-# directory), every listener bound to loopback (tools/yade). Written by campaigns/run --slurm.
-{chr(10).join(setup)}
-set -u
+# Array task k runs rows k*PACK ... k*PACK+PACK-1 of the yade-batch table below, each exactly
+# as yade-batch runs a line (YADE_BATCH=TABLE:LINE, one thread, in the results directory),
+# side by side, every listener bound to loopback (tools/yade). Written by campaigns/run --slurm.
 ROOT={q(root)}
 DIR={q(out)}
 JOBS={q(jobs_table)}
-i=${{SLURM_ARRAY_TASK_ID:?submit this script with sbatch}}
-case $i in
-{cases}
-    *) echo "task $i: no such row in $JOBS" >&2; exit 2 ;;
-esac
-log="$DIR/logs/$name.log"
+PACK={pack}
+NAMES=(
+    {listed})
+k=${{SLURM_ARRAY_TASK_ID:?submit this script with sbatch}}
+task="${{SLURM_ARRAY_JOB_ID:-}}_$k"
+stop=
+{_record_fn()}
+rows=()
+for ((r = k * PACK; r < (k + 1) * PACK && r < ${{#NAMES[@]}}; r++)); do rows+=("$r"); done
+if [ "${{#rows[@]}}" -eq 0 ]; then echo "task $k: no such row in $JOBS" >&2; exit 2; fi
 mkdir -p "$DIR/logs" "$DIR/slurm/tasks"
-echo "=== SLURM job ${{SLURM_JOB_ID:-}} (task ${{SLURM_ARRAY_JOB_ID:-}}_$i), start $((${{SLURM_RESTART_COUNT:-0}} + 1)), $(date -u +%Y-%m-%dT%H:%M:%SZ) on $(hostname)" >> "$log"
-stops=$(grep -c {q(STOP_MARK)} "$log")
-pid=
-forward() {{
-    # SIGTERM for the task: pass it on once. If the scheduler signalled chute.py as well
-    # (scancel --full, preemption), a second SIGTERM would kill it without a checkpoint.
-    sleep {FORWARD_WAIT}
-    if [ -n "$pid" ] && [ "$(grep -c {q(STOP_MARK)} "$log")" -le "$stops" ]; then
-        kill -TERM "$pid" 2>/dev/null
-    fi
+setup_failed() {{
+    local r
+    echo "setup line failed (exit $2): $1" >&2
+    for r in "${{rows[@]}}"; do
+        echo "=== setup line failed (exit $2), the run not started: $1" >> "$DIR/logs/${{NAMES[$r]}}.log"
+        record "$DIR/slurm/tasks/${{NAMES[$r]}}.exit" "$2" setup
+    done
+    exit "$2"
 }}
-trap 'term=1; forward' TERM INT
-cd "$DIR" || exit 2
-YADE_BATCH="$JOBS:$((i + 2))" DISPLAY= OMP_NUM_THREADS=1 \\
-    "$ROOT/tools/yade" -n -j 1 -x "$ROOT/yade_scripts/chute.py" >> "$log" 2>&1 < /dev/null &
-pid=$!
-while :; do
-    # a trapped signal interrupts wait (status > 128): wait again for chute.py's own status
-    term=0
-    wait "$pid"; code=$?
-    [ "$term" = 1 ] && [ "$code" -gt 128 ] || break
+{_setup_lines(setup, "setup_failed")}
+set -u
+declare -A pid marks
+todo=()
+for r in "${{rows[@]}}"; do
+    name=${{NAMES[$r]}}
+    # done in an earlier attempt of this task: not again (its result exists)
+    if grep -qs "^exit=0 .* array=$task " "$DIR/slurm/tasks/$name.exit"; then continue; fi
+    log="$DIR/logs/$name.log"
+    echo "=== SLURM job ${{SLURM_JOB_ID:-}} (task $task), start $((${{SLURM_RESTART_COUNT:-0}} + 1)), $(date -u +%Y-%m-%dT%H:%M:%SZ) on $(hostname)" >> "$log"
+    attempt "$DIR/slurm/tasks/$name.start"
+    marks[$r]=$(grep -c {q(STOP_MARK)} "$log")
+    todo+=("$r")
 done
-{_exit_record('"$DIR/slurm/tasks/$name.exit"')}
-if [ "$code" -eq 4 ]; then
-    # interrupted with a checkpoint (time limit near, or preempted): run again, resume=1
-    echo "=== exit 4 (checkpoint kept): requeued" >> "$log"
+forward() {{
+    # pass the stop on once: a run that SLURM signalled as well (scancel, preemption: every
+    # process of the job) has said so in its log, and a second SIGTERM would kill it
+    local r
+    sleep {FORWARD_WAIT}
+    for r in "${{todo[@]}}"; do
+        if [ -n "${{pid[$r]:-}}" ] && [ "$(grep -c {q(STOP_MARK)} "$DIR/logs/${{NAMES[$r]}}.log")" -le "${{marks[$r]}}" ]; then
+            kill -TERM "${{pid[$r]}}" 2>/dev/null
+        fi
+    done
+}}
+on_stop() {{ [ -n "$stop" ] || stop=$1; term=1; forward; }}
+trap 'on_stop USR1' USR1
+trap 'on_stop TERM' TERM
+trap 'on_stop INT' INT
+cd "$DIR" || exit 2
+for r in "${{todo[@]}}"; do
+    YADE_BATCH="$JOBS:$((r + 2))" DISPLAY= OMP_NUM_THREADS=1 \\
+        "$ROOT/tools/yade" -n -j 1 -x "$ROOT/yade_scripts/chute.py" >> "$DIR/logs/${{NAMES[$r]}}.log" 2>&1 < /dev/null &
+    pid[$r]=$!
+done
+status=0
+requeue=0
+for r in "${{todo[@]}}"; do
+    while :; do
+        # a trapped signal interrupts wait (status > 128): wait again for the run's own status
+        term=0
+        wait "${{pid[$r]}}"; c=$?
+        [ "$term" = 1 ] && [ "$c" -gt 128 ] || break
+    done
+    name=${{NAMES[$r]}}
+    record "$DIR/slurm/tasks/$name.exit" "$c" run
+    if [ "$c" -eq 4 ] && [ "$stop" = USR1 ]; then
+        echo "=== exit 4 (checkpoint kept), stopped for the time limit: requeued" >> "$DIR/logs/$name.log"
+        requeue=1
+    elif [ "$c" -eq 4 ]; then
+        echo "=== exit 4 (checkpoint kept) after SIG${{stop:-TERM}}: not requeued by the task (submitting again resumes it)" >> "$DIR/logs/$name.log"
+    elif [ "$c" -gt 128 ]; then
+        echo "=== killed by signal $((c - 128)) (exit $c)" >> "$DIR/logs/$name.log"
+    fi
+    [ "$status" -ne 0 ] || status=$c
+done
+if [ "$requeue" = 1 ]; then
     # the task's own id ARRAY_TASK: the plain job id of the array's last task is the array's
     # id, and requeueing that would requeue (kill) every task of the array
-    scontrol requeue "${{SLURM_ARRAY_JOB_ID}}_${{SLURM_ARRAY_TASK_ID}}"
+    scontrol requeue "$task"
 fi
-exit "$code"
+exit "$status"
 """
     return "\n".join(head) + "\n" + body
 
@@ -210,6 +329,7 @@ def ramp_script(*, root, out, source, dependency, time_s, options, partition=Non
     ``out``): ``campaigns/ramps out --only source options`` after ``dependency``; campaigns/ramps
     skips a source that is not complete, not steady or at another slope, as without SLURM."""
     _check_extra(extra)
+    _check_setup(setup)
     q = shlex.quote
     more = [f"#SBATCH --dependency={dependency}"] if dependency else []
     more.append("#SBATCH --kill-on-invalid-dep=yes")
@@ -218,9 +338,9 @@ def ramp_script(*, root, out, source, dependency, time_s, options, partition=Non
                           extra, more)
     body = f"""
 # The theta ramp from {source}, once its run has completed (afterok). campaigns/run --slurm.
-{chr(10).join(setup)}
-set -u
 mkdir -p {q(out + '/slurm/tasks')}
+{_setup_or_record(setup, q(f'{out}/slurm/tasks/ramp-{stem}.exit'))}
+set -u
 {python} {q(root + '/campaigns/ramps')} {q(out)} --only {q(source)} --jobs 1 {' '.join(q(o) for o in options)}
 code=$?
 {_exit_record(q(f'{out}/slurm/tasks/ramp-{stem}.exit'))}
@@ -234,15 +354,16 @@ def final_script(*, root, out, dependency, time_s, theta, partition=None, extra=
     """sbatch script of the aggregation and the paper's figures after every other job of the
     submission (``afterany``: a failed row must not keep the summary from being written)."""
     _check_extra(extra)
+    _check_setup(setup)
     q = shlex.quote
     more = [f"#SBATCH --dependency={dependency}"] if dependency else []
     head = _sbatch_header(f"figures:{os.path.basename(out)}", f"{out}/logs/slurm-final-%j.out",
                           time_s, partition, extra, more)
     body = f"""
 # Aggregation and figures after every job of the campaign (afterany). campaigns/run --slurm.
-{chr(10).join(setup)}
-set -u
 mkdir -p {q(out + '/slurm/tasks')}
+{_setup_or_record(setup, q(f'{out}/slurm/tasks/final.exit'))}
+set -u
 {python} {q(root + '/campaigns/aggregate')} {q(out)} && \\
     {python} {q(root + '/analysis/paper_figures.py')} {q(out)} {q(out + '/ramps')} --out {q(out + '/figures')} --theta {theta:g}
 code=$?
@@ -352,14 +473,49 @@ def parse_jobcomp(text):
 
 
 def parse_exit_record(text):
-    """{'exit': int, 'job': ..., 'array': ..., 'restarts': int, 'end': ...} of an exit record
-    written by a task's script (DIR/slurm/tasks/<name>.exit)."""
+    """{'exit': int, 'job': ..., 'array': ..., 'restarts': int, 'stop': ..., 'stage': ...,
+    'end': ...} of an exit record written by a task's script (DIR/slurm/tasks/<name>.exit,
+    fields :data:`EXIT_FIELDS`; ``stop`` and ``stage`` are '' where an older script wrote
+    none)."""
     rec = dict(item.split("=", 1) for item in text.split() if "=" in item)
     if "exit" not in rec:
         raise SlurmError(f"exit record {text.strip()!r} has no exit=")
     rec["exit"] = int(rec["exit"])
     rec["restarts"] = int(rec.get("restarts") or 0)
+    rec.setdefault("stop", "")
+    rec.setdefault("stage", "")
     return rec
+
+
+def parse_start_record(text):
+    """{'job', 'array', 'restarts': int, 'start'} of the record a task's script writes when
+    an attempt of a row starts (DIR/slurm/tasks/<name>.start)."""
+    rec = dict(item.split("=", 1) for item in text.split() if "=" in item)
+    rec["restarts"] = int(rec.get("restarts") or 0)
+    return rec
+
+
+def latest_exit(exit_record, start_record, task):
+    """The exit record of task ``task`` (ARRAY_TASK) if it is that of the task's latest
+    attempt, else None: a record of another submission's task, or of an attempt before the
+    one that started last (SLURM's restart count, which a requeue raises), says nothing of
+    how the row stands now."""
+    if exit_record is None or exit_record.get("array") != task:
+        return None
+    if (start_record is not None and start_record.get("array") == task
+            and start_record["restarts"] > exit_record["restarts"]):
+        return None
+    return exit_record
+
+
+def signal_text(code):
+    """'signal 9, SIGKILL' for a shell exit status 128 + 9 (a process killed by a signal)."""
+    import signal as _signal
+    n = code - 128
+    try:
+        return f"signal {n}, {_signal.Signals(n).name}"
+    except ValueError:
+        return f"signal {n}"
 
 
 #: what chute.py's exit codes mean for a row that has no result file saying more
@@ -404,9 +560,21 @@ def classify(result_status, queued, exit_record=None, submitted=True, checkpoint
                 if checkpoint else "not submitted")
     kept = "; checkpoint kept: submitting again resumes it" if checkpoint else ""
     if exit_record is not None:
-        code = exit_record["exit"]
+        code, stop = exit_record["exit"], exit_record.get("stop", "")
+        if exit_record.get("stage") == "setup":
+            return f"failed: a --setup line failed (exit {code}), the run did not start{where}"
         if code == 0:
             return f"failed: task ended with exit 0 but no result file{where}"
+        if code == 4 and stop in ("TERM", "INT"):
+            # not the time limit's USR1: a user's scancel (SLURM requeues a preempted task
+            # itself, and then the row is queued)
+            return (f"cancelled (SIG{stop}, not the time limit): checkpoint kept, submitting "
+                    f"again resumes it")
+        if code == 4 and stop == "USR1":
+            return (f"failed: stopped for the time limit with a checkpoint, but not requeued "
+                    f"(exit 4): submitting again resumes it{where}")
+        if code > 128:
+            return f"killed ({signal_text(code)}: out of memory, or by hand?){kept}{where}"
         meaning = EXIT_MEANING.get(code, f"exit {code}")
         return f"failed: {meaning}{'' if code in (4, 5) else kept}{where}"
     if accounting:
@@ -416,15 +584,9 @@ def classify(result_status, queued, exit_record=None, submitted=True, checkpoint
             f"memory or node failure?){kept}{where}")
 
 
-def wall_time(costs, after=None, cores=2):
-    """Expected wall time (s) of a campaign on ``cores`` cores and its critical path (s).
-
-    ``costs``: {job: seconds}; ``after``: {job: [jobs it waits for]} (a ramp after its run).
-    List scheduling as a cluster would run it: whenever a core is free, the ready job with the
-    longest chain still behind it starts (critical path first). Returns (wall, critical path);
-    the wall time is never below the critical path, however many cores."""
-    if cores < 1:
-        raise SlurmError(f"--cores must be at least 1, got {cores}")
+def _tails(costs, after):
+    """({job: [jobs it waits for]}, {job: cost of the longest chain from its start to the end
+    of the campaign (s)}, {job: [jobs waiting for it]}), checking names and cycles."""
     after = {j: list(after.get(j, ())) if after else [] for j in costs}
     for j, deps in after.items():
         for d in deps:
@@ -440,7 +602,36 @@ def wall_time(costs, after=None, cores=2):
             tail[j] = costs[j] + max((chain(k, seen + (j,)) for k in users[j]), default=0.0)
         return tail[j]
 
-    critical = max((chain(j) for j in costs), default=0.0)
+    for j in costs:
+        chain(j)
+    return after, tail, users
+
+
+def critical_chain(costs, after=None):
+    """The jobs of the campaign's longest chain (its critical path), first to last:
+    ``costs`` {job: s}, ``after`` {job: [jobs it waits for]} as in :func:`wall_time`."""
+    _, tail, users = _tails(costs, after)
+    if not costs:
+        return []
+    j = max(costs, key=lambda k: tail[k])
+    chain = [j]
+    while users[j]:
+        j = max(users[j], key=lambda k: tail[k])
+        chain.append(j)
+    return chain
+
+
+def wall_time(costs, after=None, cores=2):
+    """Expected wall time (s) of a campaign on ``cores`` cores and its critical path (s).
+
+    ``costs``: {job: seconds}; ``after``: {job: [jobs it waits for]} (a ramp after its run).
+    List scheduling as a cluster would run it: whenever a core is free, the ready job with the
+    longest chain still behind it starts (critical path first). Returns (wall, critical path);
+    the wall time is never below the critical path, however many cores."""
+    if cores < 1:
+        raise SlurmError(f"--cores must be at least 1, got {cores}")
+    after, tail, _ = _tails(costs, after)
+    critical = max(tail.values(), default=0.0)
     done_at, running, t = {}, [], 0.0
     waiting = set(costs)
     free = cores
@@ -498,19 +689,22 @@ def task_ids(record):
     for sub in record["submissions"]:
         for i, name in enumerate(sub.get("tasks", [])):
             if sub.get("array"):
-                ids[name] = f"{sub['array']}_{i}"
+                ids[name] = f"{sub['array']}_{i // sub.get('pack', 1)}"
     return ids
 
 
 def dependent_jobs(record):
-    """[(label, job id, exit-record name)] of the latest submission's ramps and final job."""
-    if not record["submissions"]:
-        return []
-    sub = record["submissions"][-1]
+    """[(label, job id, exit-record name)] of the ramp jobs and the figures job: each ramp's
+    latest job over all submissions (a later submission without --with-ramps does not hide
+    the ramps submitted before), then the latest figures job."""
+    ramps, final = {}, None
+    for sub in record["submissions"]:
+        ramps.update(sub.get("ramps", {}))
+        final = sub.get("final") or final
     jobs = [(f"ramp {n}", j, f"ramp-{n[:-3] if n.endswith('.h5') else n}")
-            for n, j in sorted(sub.get("ramps", {}).items())]
-    if sub.get("final"):
-        jobs.append(("aggregation and figures", sub["final"], "final"))
+            for n, j in sorted(ramps.items())]
+    if final:
+        jobs.append(("aggregation and figures", final, "final"))
     return jobs
 
 
@@ -526,33 +720,38 @@ def queued_rows(record, jobs):
 
 def plan(*, root, out, stamp, pending, all_names, time_s, lead_s, array_limit=None,
          partition=None, extra=(), setup=(), python="/usr/bin/python3", ramps=None,
-         ramp_time_s=None, figures=False, final_time_s=3600):
+         ramp_time_s=None, figures=False, final_time_s=3600, pack=1):
     """The jobs of one submission, in submission order: [(key, script file, render(ids) ->
     script text, dependency keys)]. ``pending``: names of the rows to run, in the order of the
-    submission's jobs table; ``all_names``: every row's name (ramp sources may be complete
-    already); ``ramps``: None, or {'sources': [names], 'options': [campaigns/ramps options]}.
-    Dependencies name earlier keys; ``render`` puts their job ids into the script."""
+    submission's jobs table, ``pack`` rows to an array task; ``all_names``: every row's name
+    (ramp sources may be complete already); ``ramps``: None, or {'sources': [names],
+    'options': [campaigns/ramps options]}; ``ramp_time_s``: the ramps' time limit (s), one
+    number or {source: s}. Dependencies name earlier keys; ``render`` puts their job ids into
+    the script."""
     _check_extra(extra)
+    if pack < 1:
+        raise SlurmError(f"--pack must be at least 1, got {pack}")
     sdir = os.path.join(out, "slurm")
     jobs_table = os.path.join(sdir, f"jobs-{stamp}.table")
     steps = []
     common = dict(partition=partition, extra=extra, setup=setup, python=python)
     if pending:
-        arr = array_spec(len(pending), array_limit)
+        arr = array_spec(math.ceil(len(pending) / pack), array_limit)
         steps.append(("array", os.path.join(sdir, f"{stamp}-array.sbatch"),
                       lambda ids: array_script(root=root, out=out, jobs_table=jobs_table,
                                                names=pending, array=arr, time_s=time_s,
-                                               lead_s=lead_s, **common), []))
+                                               lead_s=lead_s, pack=pack, **common), []))
     ramp_keys = []
     for src in (ramps or {}).get("sources", []):
         key = f"ramp:{src}"
         dep = [] if src not in pending else ["array"]
-        idx = pending.index(src) if src in pending else None
+        idx = pending.index(src) // pack if src in pending else None
+        limit = ramp_time_s.get(src) if isinstance(ramp_time_s, dict) else ramp_time_s
 
-        def render(ids, src=src, idx=idx):
+        def render(ids, src=src, idx=idx, limit=limit):
             d = f"afterok:{ids['array']}_{idx}" if idx is not None else None
             return ramp_script(root=root, out=out, source=src + ".h5", dependency=d,
-                               time_s=ramp_time_s or time_s, options=ramps["options"], **common)
+                               time_s=limit or time_s, options=ramps["options"], **common)
         steps.append((key, os.path.join(sdir, f"{stamp}-ramp-{src}.sbatch"), render, dep))
         ramp_keys.append(key)
     if figures:
@@ -566,11 +765,13 @@ def plan(*, root, out, stamp, pending, all_names, time_s, lead_s, array_limit=No
     return jobs_table, steps
 
 
-def graph_text(steps, pending):
+def graph_text(steps, pending, pack=1):
     """The dependency graph of a plan, one line per job (for --dry-run and the log)."""
     lines = []
+    n = math.ceil(len(pending) / pack)
     for key, path, _, deps in steps:
-        what = (f"{len(pending)} task{'' if len(pending) == 1 else 's'}: "
+        what = (f"{n} task{'' if n == 1 else 's'}"
+                + (f" of {pack} rows" if pack > 1 else "") + ": "
                 + ", ".join(pending)) if key == "array" else ""
         lines.append(f"  {key}{' after ' + ' and '.join(deps) if deps else ''}"
                      f"{': ' + what if what else ''}  ({os.path.basename(path)})")
@@ -592,14 +793,15 @@ def submit_plan(steps, run=subprocess.run):
     return ids
 
 
-def record_submission(out, stamp, all_names, pending, ids, table):
-    """Add a submission to DIR/slurm/campaign.json (rows keep their first-seen order)."""
+def record_submission(out, stamp, all_names, pending, ids, table, pack=1):
+    """Add a submission to DIR/slurm/campaign.json (rows keep their first-seen order;
+    ``pack`` rows to an array task)."""
     rec = read_record(out)
     rec["rows"] = rec["rows"] + [n for n in all_names if n not in rec["rows"]]
     rec["submissions"].append({
         "stamp": stamp, "table": table, "array": ids.get("array"), "tasks": list(pending),
         "ramps": {k.split(":", 1)[1]: v for k, v in ids.items() if k.startswith("ramp:")},
-        "final": ids.get("final")})
+        "final": ids.get("final"), "pack": pack})
     write_json(os.path.join(out, RECORD), rec)
     return rec
 
@@ -622,11 +824,14 @@ def campaign_status(out, names=None, jobs=None, result_status=None, accounting=s
     tids = task_ids(record)
     exits = {}
     for name, tid in tids.items():
-        path = os.path.join(out, "slurm", "tasks", f"{name}.exit")
-        if os.path.exists(path):
-            rec = parse_exit_record(open(path).read())
-            if rec.get("array") == tid:         # not an earlier submission's
-                exits[name] = rec
+        base = os.path.join(out, "slurm", "tasks", name)
+        rec = parse_exit_record(open(base + ".exit").read()) if os.path.exists(
+            base + ".exit") else None
+        began = parse_start_record(open(base + ".start").read()) if os.path.exists(
+            base + ".start") else None
+        rec = latest_exit(rec, began, tid)      # not an earlier submission's or attempt's
+        if rec is not None:
+            exits[name] = rec
     queue_of = {n: (s, r) for n, (_, s, r) in queued_rows(record, jobs or {}).items()}
     unknown = [tids[n] for n in names if n in tids and n not in queue_of and n not in exits]
     acct = accounting(set(unknown)) if unknown and accounting else {}
@@ -641,7 +846,7 @@ def campaign_status(out, names=None, jobs=None, result_status=None, accounting=s
                         here=here(path) if here and name not in tids else (False, None))
         if line == "not submitted" and st is None and jobs is None and name in tids:
             line = "unknown (the scheduler cannot be reached)"
-        failed |= line.startswith("failed")
+        failed |= line.startswith(("failed", "killed"))
         lines.append((name, line))
     for label, jid, exit_name in dependent_jobs(record):
         if jobs is not None and jid in jobs:
@@ -651,7 +856,8 @@ def campaign_status(out, names=None, jobs=None, result_status=None, accounting=s
             path = os.path.join(out, "slurm", "tasks", f"{exit_name}.exit")
             if os.path.exists(path):
                 code = parse_exit_record(open(path).read())["exit"]
-                line = "complete" if code == 0 else f"failed: exit {code}"
+                line = ("complete" if code == 0 else f"killed ({signal_text(code)})"
+                        if code > 128 else f"failed: exit {code}")
             elif jobs is None:
                 line = "unknown (the scheduler cannot be reached)"
             else:
@@ -661,15 +867,17 @@ def campaign_status(out, names=None, jobs=None, result_status=None, accounting=s
     return lines, failed
 
 
-def limits(rows, todo, time_text=None, ramp=None, rate=None):
+def limits(rows, todo, time_text=None, ramp=None, rate=None, ramp_time_text=None):
     """Time limits and checkpoint lead of a submission, from the rows' estimated costs.
 
     ``rows``: [(name, validated chute parameters)] of the whole table; ``todo``: names of the
     rows to run; ``time_text``: --time as given (None: chosen from the cost); ``ramp``: None or
-    {'theta', 'to', 'rate', 'window'} of --with-ramps (every row at ``theta`` gets one).
-    Returns {'time_s', 'lead_s', 'ramps' (plan()'s ramps or None), 'ramp_time_s'}; SlurmError
-    if --time leaves less than two checkpoint leads."""
-    rate = rate or batch.RATE
+    {'theta', 'to', 'rate', 'window'} of --with-ramps (every row at ``theta`` gets one);
+    ``rate``: particle-steps/s of one core (default lib.batch.calibrated_rate());
+    ``ramp_time_text``: --ramp-time as given (None: each ramp's own limit from its cost).
+    Returns {'time_s', 'lead_s', 'ramps' (plan()'s ramps or None), 'ramp_time_s' ({source:
+    s} or None)}; SlurmError if --time leaves less than two checkpoint leads."""
+    rate = rate or batch.calibrated_rate()
     cost = {n: batch.job_cost(p, rate)[2] for n, p in rows}
     chunk = max([cost[n] * p["progressEvery"] for n, p in rows if n in todo], default=0.0)
     lead = checkpoint_lead(chunk)
@@ -681,10 +889,12 @@ def limits(rows, todo, time_text=None, ramp=None, rate=None):
     out = {"time_s": time_s, "lead_s": lead, "ramps": None, "ramp_time_s": None}
     if ramp:
         sources = [n for n, p in rows if abs(p["theta"] - ramp["theta"]) < 1e-6]
-        longest = max([batch.ramp_cost(p, ramp["rate"], ramp["to"], rate) for n, p in rows
-                       if n in sources], default=0.0)
-        # ramp.py cannot resume: its limit must hold the whole ramp
-        out["ramp_time_s"] = given or choose_time(longest, MIN_LEAD, margin=1.5)
+        ramp_given = parse_time(ramp_time_text, "--ramp-time") if ramp_time_text else None
+        # ramp.py cannot resume: each ramp's limit must hold the whole ramp, whatever --time
+        # (the rows' limit, which a resumable row may exceed) says
+        out["ramp_time_s"] = {n: ramp_given or choose_time(
+            batch.ramp_cost(p, ramp["rate"], ramp["to"], rate), MIN_LEAD, margin=1.5)
+            for n, p in rows if n in sources}
         out["ramps"] = {"sources": sources, "theta": ramp["theta"],
                         "options": ["--theta", f"{ramp['theta']:g}", "--to", f"{ramp['to']:g}",
                                     "--rate", f"{ramp['rate']:g}",

@@ -3,7 +3,8 @@
 The unit tests need nothing; the ``slurm`` tests run a real one-node SLURM on this machine in a
 private network namespace (tests/one_node_slurm.py, started once per session) and skip, with
 the reason, only where it cannot be started (not root, slurm-wlm or munge not installed:
-tools/ensure-test-deps). About a minute in all, most of it the requeue test.
+tools/ensure-test-deps). About three minutes in all on two busy cores, most of it the stop
+tests (time limit and preemption; scancel, SIGKILL and a later attempt's status).
 """
 import os
 import re
@@ -67,16 +68,52 @@ def test_lead_and_time_limit():
 def test_limits_from_the_rows_costs():
     rows = [(f"r{i}", batch.job_params(row)) for i, (_, row) in
             enumerate(batch.read_table(os.path.join(ROOT, "campaigns", "paper.table")))]
-    cost = {n: batch.job_cost(p)[2] for n, p in rows}
+    rate = batch.calibrated_rate()
+    cost = {n: batch.job_cost(p, rate)[2] for n, p in rows}
     lim = slurm.limits(rows, {n for n, _ in rows})
     assert lim["time_s"] == slurm.choose_time(max(cost.values()), lim["lead_s"])
     assert lim["ramps"] is None and lim["lead_s"] > slurm.MIN_LEAD
-    lim = slurm.limits(rows, {"r0"}, "2:00:00", dict(theta=17, to=23, rate=0.001, window=20))
-    assert lim["time_s"] == lim["ramp_time_s"] == 7200
+    ramp = dict(theta=17, to=23, rate=0.001, window=20)
+    lim = slurm.limits(rows, {"r0"}, "2:00:00", ramp)
+    assert lim["time_s"] == 7200
     assert lim["ramps"]["sources"] == [n for n, p in rows if p["theta"] == 17]
     assert lim["ramps"]["options"][:4] == ["--theta", "17", "--to", "23"]
+    # each ramp its own limit from its own cost, whatever --time says (ramps cannot resume)
+    params = dict(rows)
+    for src, limit in lim["ramp_time_s"].items():
+        own = batch.ramp_cost(params[src], 0.001, 23, rate)
+        assert limit == slurm.choose_time(own, slurm.MIN_LEAD, margin=1.5) > 1.5 * own
+    assert len(set(lim["ramp_time_s"].values())) > 1 and max(lim["ramp_time_s"].values()) > 7200
+    fixed = slurm.limits(rows, {"r0"}, "2:00:00", ramp, ramp_time_text="3:00:00")
+    assert set(fixed["ramp_time_s"].values()) == {10800}
     with pytest.raises(slurm.SlurmError, match="--time 5 is shorter"):
         slurm.limits(rows, {"r0"}, "5")
+    with pytest.raises(slurm.SlurmError, match="--ramp-time '3h'"):
+        slurm.limits(rows, {"r0"}, None, ramp, ramp_time_text="3h")
+
+
+def test_calibrated_rate_is_the_median_the_committed_runs_reached(tmp_path):
+    from lib import h5schema
+    assert batch.measured_rate([3.0, 1.0, float("nan"), 0.0, 2.0]) == 2.0
+    assert batch.measured_rate([]) is None
+    # the committed results' own attribute, complete runs only
+    rates = []
+    for f in sorted(os.listdir(batch.COMMITTED)):
+        if f.endswith(".h5"):
+            a = h5schema.read_attrs(os.path.join(batch.COMMITTED, f))
+            if a["status"] == "complete":
+                rates.append(a["particle_steps_per_s"])
+    assert len(rates) > 20
+    assert batch.calibrated_rate() == pytest.approx(float(np.median(rates)))
+    assert 1e6 < batch.calibrated_rate() < batch.RATE       # loaded: slower than unloaded
+    assert batch.calibrated_rate(str(tmp_path)) == batch.RATE      # nothing measured there
+
+
+def test_critical_chain_names_the_longest_chain():
+    costs = {"a": 10.0, "b": 4.0, "ramp a": 20.0, "law b": 30.0}
+    after = {"ramp a": ["a"], "law b": ["b"]}
+    assert slurm.critical_chain(costs, after) == ["b", "law b"]
+    assert slurm.critical_chain({"x": 1.0}) == ["x"] and slurm.critical_chain({}) == []
 
 
 def test_parse_squeue_and_expanded_pending_ranges():
@@ -94,7 +131,13 @@ def test_parse_jobcomp_and_exit_records():
     rec, = slurm.parse_jobcomp(line)
     assert rec["JobState"] == "COMPLETED" and rec["ArrayTaskId"] == "1" and rec["ReservationName"] == ""
     ex = slurm.parse_exit_record("exit=4 job=7 array=6_1 restarts=2 end=2026-12-15T00:00:00Z\n")
-    assert ex["exit"] == 4 and ex["restarts"] == 2 and ex["array"] == "6_1"
+    assert ex["exit"] == 4 and ex["restarts"] == 2 and ex["array"] == "6_1" and ex["stop"] == ""
+    ex = slurm.parse_exit_record("exit=4 job=7 array=6_1 restarts=2 stop=USR1 stage=run end=x\n")
+    assert ex["stop"] == "USR1" and ex["stage"] == "run"
+    start = slurm.parse_start_record("job=7 array=6_1 restarts=3 start=x\n")
+    assert slurm.latest_exit(ex, start, "6_1") is None          # an earlier attempt's record
+    assert slurm.latest_exit(ex, dict(start, restarts=2), "6_1") is ex
+    assert slurm.latest_exit(ex, None, "6_1") is ex and slurm.latest_exit(ex, None, "5_1") is None
     with pytest.raises(slurm.SlurmError, match="no exit="):
         slurm.parse_exit_record("job=7")
 
@@ -114,6 +157,16 @@ def test_parse_jobcomp_and_exit_records():
     (dict(result_status=None, queued=None, exit_record={"exit": 2}), "failed: refused"),
     (dict(result_status=None, queued=None, exit_record={"exit": 4}, checkpoint=True),
      "failed: interrupted with a checkpoint and not requeued"),
+    (dict(result_status=None, queued=None, exit_record={"exit": 4, "stop": "TERM"},
+          checkpoint=True), "cancelled (SIGTERM, not the time limit): checkpoint kept"),
+    (dict(result_status=None, queued=("PENDING", "BeginTime"),
+          exit_record={"exit": 4, "stop": "TERM"}), "pending (BeginTime)"),   # SLURM requeued it
+    (dict(result_status=None, queued=None, exit_record={"exit": 4, "stop": "USR1"},
+          checkpoint=True), "failed: stopped for the time limit with a checkpoint, but not requeued"),
+    (dict(result_status=None, queued=None, exit_record={"exit": 137, "stop": ""},
+          checkpoint=True), "killed (signal 9, SIGKILL: out of memory, or by hand?); checkpoint kept"),
+    (dict(result_status=None, queued=None, exit_record={"exit": 127, "stage": "setup"}),
+     "failed: a --setup line failed (exit 127), the run did not start"),
     (dict(result_status=None, queued=None, exit_record={"exit": 5}, checkpoint=True),
      "failed: the result could not be written (exit 5"),
     (dict(result_status=None, queued=None, accounting=("TIMEOUT", "0:15"), checkpoint=True),
@@ -142,11 +195,12 @@ def test_array_script_runs_each_row_as_yade_batch_does(tmp_path):
                               names=["a", "b"], array="0-1%1", time_s=3600, lead_s=300,
                               partition="short", extra=["--account=geo"],
                               setup=["module load yade"])
-    for want in ("#SBATCH --array=0-1%1", "#SBATCH --requeue", "#SBATCH --signal=B:TERM@300",
-                 "#SBATCH --time=0-01:00:00", "#SBATCH --partition=short",
-                 "#SBATCH --account=geo", "#SBATCH --cpus-per-task=1", "module load yade",
-                 '"$JOBS:$((i + 2))"', "OMP_NUM_THREADS=1", '"$ROOT/tools/yade" -n -j 1 -x',
-                 'scontrol requeue "${SLURM_ARRAY_JOB_ID}_${SLURM_ARRAY_TASK_ID}"', "0) name=a ;;", "1) name=b ;;"):
+    for want in ("#!/bin/bash\n", "#SBATCH --array=0-1%1", "#SBATCH --requeue",
+                 "#SBATCH --signal=B:USR1@300", "#SBATCH --time=0-01:00:00",
+                 "#SBATCH --partition=short", "#SBATCH --account=geo", "#SBATCH --nodes=1",
+                 "#SBATCH --cpus-per-task=1", "{ module load yade\n}", "PACK=1",
+                 '"$JOBS:$((r + 2))"', "OMP_NUM_THREADS=1", '"$ROOT/tools/yade" -n -j 1 -x',
+                 'scontrol requeue "$task"', "NAMES=(\n    a \\\n    b)"):
         assert want in text, want
     # every #SBATCH line before the first command (sbatch stops reading at it)
     lines = text.splitlines()
@@ -154,10 +208,19 @@ def test_array_script_runs_each_row_as_yade_batch_does(tmp_path):
     assert all(i < first_cmd for i, ln in enumerate(lines) if ln.startswith("#SBATCH"))
     script = tmp_path / "a.sbatch"
     script.write_text(text)
-    assert subprocess.run(["sh", "-n", str(script)]).returncode == 0
+    assert subprocess.run(["bash", "-n", str(script)]).returncode == 0
+    packed = slurm.array_script(root="/pkg", out="/o", jobs_table="/o/t", names=["a", "b", "c"],
+                                array="0-1", time_s=600, lead_s=120, pack=2)
+    assert "#SBATCH --cpus-per-task=2" in packed and "PACK=2" in packed
     with pytest.raises(slurm.SlurmError, match="'account=geo'"):
         slurm.array_script(root="/pkg", out="/o", jobs_table="/o/t", names=["a"], array="0",
                            time_s=60, lead_s=120, extra=["account=geo"])
+    with pytest.raises(slurm.SlurmError, match="--pack must be at least 1, got 0"):
+        slurm.array_script(root="/pkg", out="/o", jobs_table="/o/t", names=["a"], array="0",
+                           time_s=60, lead_s=120, pack=0)
+    with pytest.raises(slurm.SlurmError, match="--setup"):
+        slurm.array_script(root="/pkg", out="/o", jobs_table="/o/t", names=["a"], array="0",
+                           time_s=60, lead_s=120, setup=["a\nb"])
 
 
 def test_plan_dependencies_ramps_afterok_figures_afterany():
@@ -173,6 +236,16 @@ def test_plan_dependencies_ramps_afterok_figures_afterany():
     assert "#SBATCH --dependency=afterok:10_1" in texts["ramp:r2"]   # r2 is task 1
     assert "--only r2.h5" in texts["ramp:r2"]
     assert "#SBATCH --dependency=afterany:10:11:12" in texts["final"]
+    # packed: r2 is row 1, in task 0 of two-row tasks; the ramps' own limits
+    _, steps = slurm.plan(root="/pkg", out="/o", stamp="S", pending=["r1", "r2"],
+                          all_names=["r0", "r1", "r2"], time_s=3600, lead_s=200, pack=2,
+                          ramps={"sources": ["r0", "r2"], "options": []},
+                          ramp_time_s={"r0": 600, "r2": 7200})
+    texts = {key: render(ids) for key, _, render, _ in steps}
+    assert "#SBATCH --array=0\n" in texts["array"]
+    assert "#SBATCH --dependency=afterok:10_0" in texts["ramp:r2"]
+    assert "#SBATCH --time=0-02:00:00" in texts["ramp:r2"]
+    assert "#SBATCH --time=0-00:10:00" in texts["ramp:r0"]
 
 
 def test_campaign_status_from_files_alone(tmp_path):
@@ -238,7 +311,9 @@ def test_estimate_adds_each_mixture_law_after_its_run(tmp_path):
                          cwd=ROOT, timeout=120)
     assert res.returncode == 0, res.stderr
     assert "3 jobs + 4 after their runs" in res.stdout          # not the 20 deg row
-    assert res.stdout.count("law run at 21 deg") == 2
+    assert res.stdout.count("\n  law run at 21 deg") == 2
+    chain = next(ln for ln in res.stdout.splitlines() if "critical path: " in ln)
+    assert "calibrated_rate" in chain and re.search(r"-> law \d+ law run at 21 deg", chain)
 
     # --left DIR: the done row costs nothing, its laws are planned from its result and one
     # of them has a checkpoint at a third of its cap; the other row is counted whole
@@ -309,12 +384,12 @@ def test_estimate_counts_a_run_not_steady_as_done_and_plans_the_law_from_its_con
     assert sorted(ln.split(":")[0].strip() for ln in lines[2:4]) == ["law run at 19 deg",
                                                                      "law run at 21 deg"]
     assert all(ln.endswith("after line 3") for ln in lines[2:4])
-    assert lines[4].startswith("line 4:") and "law run" not in lines[5]   # 19 deg: a law run
+    assert lines[4].startswith("line 4:") and not lines[5].startswith("  ")  # 19 deg: a law run
     fresh = subprocess.run(["/usr/bin/python3", os.path.join(ROOT, "campaigns", "estimate"),
                             str(table), "--laws", "--cores", "1"], capture_output=True,
                            text=True, cwd=ROOT, timeout=120)
     assert fresh.returncode == 0, fresh.stderr
-    assert fresh.stdout.count("law run") == 2       # from the continuation only, not its init
+    assert fresh.stdout.count("\n  law run") == 2     # from the continuation only, not its init
     assert "after line 3" in fresh.stdout and "after line 2" not in fresh.stdout
 
 
@@ -445,75 +520,205 @@ def test_a_row_that_breaks_is_named_and_status_fails(cluster, tmp_path):
     assert inside(cluster, STATUS, str(out)).returncode == 1
 
 
+def _processes(**env):
+    """Pids of this machine's processes whose environment holds every NAME=VALUE of ``env``,
+    with their command lines (a task's batch shell and runs carry SLURM_* and YADE_BATCH)."""
+    found = []
+    want = [f"{k}={v}".encode() for k, v in env.items()]
+    for d in os.listdir("/proc"):
+        if not d.isdigit():
+            continue
+        try:
+            environ = open(f"/proc/{d}/environ", "rb").read().split(b"\0")
+            cmd = open(f"/proc/{d}/cmdline", "rb").read().replace(b"\0", b" ").decode()
+        except OSError:
+            continue
+        if all(w in environ for w in want):
+            found.append((int(d), cmd))
+    return found
+
+
+def _until(cluster, what, seen, timeout=120):
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        seen.append(slurm.parse_squeue(inside(cluster, "squeue", "-h", "-r", "-o",
+                                              slurm.SQUEUE_FORMAT).stdout))
+        if what():
+            return
+        time.sleep(0.3)
+    raise AssertionError(f"timed out; queue {seen[-1]}")
+
+
+def _says(log, text):
+    return log.exists() and text in log.read_text()
+
+
 @pytest.mark.slurm
 @pytest.mark.yade
-def test_sigterm_requeue_resume_and_dependent_jobs(cluster, tmp_path):
-    """Two long rows at once; SIGTERM to task 0 through its batch shell (scancel --batch) and
-    to every process of task 1 (scancel --full: chute.py must get it once, not twice); both
-    checkpoint, requeue themselves and resume. The ramp jobs wait for their runs (afterok)
-    through the requeue, the figures job for everything (afterany)."""
+def test_time_limit_signal_and_preemption_requeue_and_resume(cluster, tmp_path):
+    """Two long rows at once. One is preempted by a job of a higher partition (SLURM sends
+    SIGTERM to every process of the task and requeues it itself: chute.py must get it once,
+    and the task must not requeue itself as well); the other gets the time limit's warning
+    (``scancel --batch --signal=USR1``, what ``--signal=B:USR1@LEAD`` sends) and requeues
+    itself. Both checkpoint, start again and resume. The ramp jobs have their own time limit
+    (not --time's), wait for their runs (afterok) through the requeues, the figures job for
+    everything (afterany)."""
     table = tmp_path / "long.table"
     table.write_text(LONG_ROWS)
     out = tmp_path / "c"
-    res = inside(cluster, RUN, str(table), "--out", str(out), "--slurm", "--with-ramps",
-                 "--ramp-theta", "22", "--ramp-rate", "0.1", "--ramp-window", "2",
-                 "--with-figures")
+    res = inside(cluster, RUN, str(table), "--out", str(out), "--slurm", "--time", "30:00",
+                 "--with-ramps", "--ramp-theta", "22", "--ramp-rate", "0.1", "--ramp-window",
+                 "2", "--with-figures")
     assert res.returncode == 0, res.stdout + res.stderr
     array = re.search(r"submitted: array (\d+)", res.stdout).group(1)
     rec = slurm.read_record(str(out))
     ramps = rec["submissions"][-1]["ramps"]
     names = rec["submissions"][-1]["tasks"]
     logs = [out / "logs" / f"{n}.log" for n in names]
-    # task 1 first (scancel --full), then task 0 (--batch) once task 1 has requeued itself:
-    # task 1's plain job id is the array's, and a requeue by that id would kill task 0 as well
+    limits = dict(ln.split("|") for ln in inside(cluster, "squeue", "-h", "-o", "%i|%l").stdout.split())
+    assert limits[array + "_[0-1]"] == "30:00" or limits.get(array + "_0") == "30:00"
+    assert {limits[j] for j in ramps.values()} == {"10:00"}     # the ramps' own, from their cost
     seen = []
-
-    def until(what, timeout=90):
-        deadline = time.time() + timeout
-        while time.time() < deadline:
-            seen.append(slurm.parse_squeue(inside(cluster, "squeue", "-h", "-r", "-o",
-                                                  slurm.SQUEUE_FORMAT).stdout))
-            if what():
-                return
-            time.sleep(0.3)
-        raise AssertionError(f"timed out; queue {seen[-1]}")
-
-    def says(i, text):
-        return logs[i].exists() and text in logs[i].read_text()
-
-    until(lambda: says(1, "\nt=") and says(0, "\nt="))
-    assert inside(cluster, "scancel", "--full", "--signal=TERM", f"{array}_1").returncode == 0
-    until(lambda: says(1, "requeued"))
-    assert not says(0, "complete:"), "task 0 ended before it could be interrupted"
-    assert inside(cluster, "scancel", "--batch", "--signal=TERM", f"{array}_0").returncode == 0
-    # two at once, one per core; the ramps wait for their runs
+    _until(cluster, lambda: _says(logs[0], "\nt=") and _says(logs[1], "\nt="), seen)
+    urgent = inside(cluster, "sbatch", "--parsable", "-p", "urgent", "-c", "1", "-o", "/dev/null",
+                    "--wrap", "sleep 1")
+    assert urgent.returncode == 0, urgent.stderr
+    _until(cluster, lambda: any(seen[-1].get(f"{array}_{i}", ("",))[0] != "RUNNING"
+                                for i in (0, 1)), seen)
+    preempted = next(i for i in (0, 1) if seen[-1].get(f"{array}_{i}", ("",))[0] != "RUNNING")
+    other = 1 - preempted
+    assert not _says(logs[other], "complete:"), "the other row ended before it could be stopped"
+    assert inside(cluster, "scancel", "--batch", "--signal=USR1", f"{array}_{other}").returncode == 0
     assert any(s.get(f"{array}_0", ("",))[0] == s.get(f"{array}_1", ("",))[0] == "RUNNING"
                for s in seen)
     assert all(seen[0][j] == ("PENDING", "Dependency") for j in ramps.values())
     wait_done(cluster, seen=seen)
-    assert any(s.get(f"{array}_0", ("",))[0] == "PENDING" for s in seen)  # requeued, waited
     st = inside(cluster, STATUS, str(out))
     assert st.returncode == 0, st.stdout + st.stderr
-    for name, log in zip(names, logs):
+    for i, (name, log) in enumerate(zip(names, logs)):
         text = log.read_text()
         story = "\n".join(ln for ln in text.splitlines() if not ln.startswith("t="))[-3000:]
         assert text.count("SIGTERM received") == 1, story
-        assert "stopped at t=" in text and "requeued" in text and "resumed from" in text, story
+        assert "stopped at t=" in text and "resumed from" in text, story
+        if i == preempted:
+            assert "not requeued by the task" in text and "requeued\n" not in text, story
+        else:
+            assert "stopped for the time limit: requeued" in text, story
         assert f"complete: {out / name}.h5" in text
         ex = slurm.parse_exit_record((out / "slurm" / "tasks" / f"{name}.exit").read_text())
         assert ex["exit"] == 0 and ex["restarts"] == 1
         with h5py.File(out / f"{name}.h5") as f:
             assert f.attrs["status"] == "complete" and f.attrs["t_reached"] > 300 - 0.01
         assert not (out / f"{name}.ckpt.npz").exists()
-    recs = {r["JobId"]: r for r in jobcomp(cluster)}
-    ends = [r["EndTime"] for r in recs.values()
+    recs = jobcomp(cluster)
+    task_of = {r["JobId"]: r.get("ArrayTaskId") for r in recs if r.get("ArrayJobId") == array}
+    states = [(task_of[r["JobId"]], r["JobState"]) for r in recs if r["JobId"] in task_of]
+    assert (str(preempted), "PREEMPTED") in states
+    by_id = {r["JobId"]: r for r in recs}
+    ends = [r["EndTime"] for r in recs
             if r.get("ArrayJobId") == array and r["JobState"] == "COMPLETED"]
     assert len(ends) == 2
     for job in ramps.values():              # ISO times compare as text
-        assert recs[job]["StartTime"] >= min(ends) and recs[job]["JobState"] == "COMPLETED"
+        assert by_id[job]["StartTime"] >= min(ends) and by_id[job]["JobState"] == "COMPLETED"
     final = rec["submissions"][-1]["final"]
-    assert recs[final]["StartTime"] >= max(ends + [recs[j]["EndTime"] for j in ramps.values()])
+    assert by_id[final]["StartTime"] >= max(ends + [by_id[j]["EndTime"] for j in ramps.values()])
     assert "aggregation and figures" in st.stdout
+
+
+@pytest.mark.slurm
+@pytest.mark.yade
+def test_scancel_ends_a_task_kill_is_killed_and_status_follows_the_latest_attempt(cluster,
+                                                                                  tmp_path):
+    """A user's plain ``scancel`` ends a task for good (checkpoint kept, no requeue: status
+    'cancelled'); a SIGKILLed run is 'killed (signal 9 ...)', not 'failed: exit 137'.
+    Submitting again resumes the cancelled row from its checkpoint, and the first submission's
+    ramp jobs stay listed. Then that row's task is requeued by ``scontrol requeue`` and its
+    second attempt's batch shell SIGKILLed: status reports the latest attempt (ended without an
+    exit record), not the first attempt's exit record."""
+    table = tmp_path / "long.table"
+    table.write_text(LONG_ROWS)
+    out = tmp_path / "c"
+    res = inside(cluster, RUN, str(table), "--out", str(out), "--slurm", "--with-ramps",
+                 "--ramp-theta", "22", "--ramp-rate", "0.1", "--ramp-window", "2")
+    assert res.returncode == 0, res.stdout + res.stderr
+    array = re.search(r"submitted: array (\d+)", res.stdout).group(1)
+    rec = slurm.read_record(str(out))
+    names, ramps = rec["submissions"][-1]["tasks"], rec["submissions"][-1]["ramps"]
+    logs = [out / "logs" / f"{n}.log" for n in names]
+    jobs_table = os.path.join(out, "slurm", f"jobs-{rec['submissions'][-1]['stamp']}.table")
+    seen = []
+    _until(cluster, lambda: _says(logs[0], "\nt=") and _says(logs[1], "\nt="), seen)
+    assert inside(cluster, "scancel", f"{array}_1").returncode == 0
+    runs = [p for p, cmd in _processes(YADE_BATCH=f"{jobs_table}:2") if "chute.py" in cmd]
+    assert len(runs) == 1
+    os.kill(runs[0], 9)
+    wait_done(cluster, seen=seen)
+    st = inside(cluster, STATUS, str(out))
+    got = dict(ln.split(None, 1) for ln in st.stdout.strip().splitlines())
+    assert got[names[1]].startswith("cancelled (SIGTERM, not the time limit): checkpoint kept"), \
+        st.stdout
+    assert got[names[0]].startswith("killed (signal 9, SIGKILL"), st.stdout
+    assert st.returncode == 1                   # a killed row needs attention; cancelled not
+    assert (out / f"{names[1]}.ckpt.npz").exists()
+    cancelled = [r for r in jobcomp(cluster) if r.get("ArrayJobId") == array
+                 and r.get("ArrayTaskId") == "1"]
+    assert [r["JobState"] for r in cancelled] == ["CANCELLED"]      # once: not requeued
+    assert "not requeued by the task" in logs[1].read_text()
+
+    # submitting again (no ramps this time) resumes the cancelled row
+    res = inside(cluster, RUN, str(table), "--out", str(out), "--slurm")
+    assert res.returncode == 0, res.stdout + res.stderr
+    again = re.search(r"submitted: array (\d+)", res.stdout).group(1)
+    idx = slurm.read_record(str(out))["submissions"][-1]["tasks"].index(names[1])
+    _until(cluster, lambda: _says(logs[1], "resumed from"), seen)
+    assert inside(cluster, "scancel", f"{again}_{1 - idx}").returncode == 0  # not needed here
+    assert inside(cluster, "scontrol", "requeue", f"{again}_{idx}").returncode == 0
+    _until(cluster, lambda: _says(logs[1], "start 2,"), seen, timeout=60)
+    shells = [p for p, cmd in _processes(SLURM_ARRAY_JOB_ID=again, SLURM_ARRAY_TASK_ID=str(idx),
+                                         SLURM_RESTART_COUNT="1") if "slurm_script" in cmd]
+    assert shells, "no batch shell of the second attempt"
+    for p in shells:
+        os.kill(p, 9)
+    wait_done(cluster, seen=seen)
+    first = slurm.parse_exit_record((out / "slurm" / "tasks" / f"{names[1]}.exit").read_text())
+    assert first["exit"] == 4 and first["restarts"] == 0 and first["array"] == f"{again}_{idx}"
+    st = inside(cluster, STATUS, str(out))
+    got = dict(ln.split(None, 1) for ln in st.stdout.strip().splitlines())
+    assert got[names[1]].startswith("failed: the task ended without a result or an exit record"), \
+        st.stdout
+    for src, job in ramps.items():              # the first submission's ramps are still listed
+        assert f"ramp {src} (job {job})" in st.stdout
+
+
+@pytest.mark.slurm
+@pytest.mark.yade
+def test_packed_rows_and_setup_in_bash_on_slurm(cluster, tmp_path):
+    """--pack 2: the smoke table's two rows in one task of two cores, both complete, as
+    yade-batch would make them; --setup 'module load yade' runs in the job's bash, with the
+    ``module`` function the submitting shell exports (as environment modules define it). A
+    failing setup line fails the task before YADE starts, and status says so."""
+    out = tmp_path / "packed"
+    env = dict(cluster.env, **{"BASH_FUNC_module%%": '() {  echo "module $*" >&2\n}'})
+    res = cluster.run([RUN, SMOKE, "--out", str(out), "--slurm", "--pack", "2", "--setup",
+                       "module load yade"], cwd=ROOT, env=env)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "1 task of 2 rows" in res.stdout
+    bad = tmp_path / "bad"
+    res = inside(cluster, RUN, SMOKE, "--out", str(bad), "--slurm", "--setup", "false")
+    assert res.returncode == 0, res.stdout + res.stderr
+    wait_done(cluster)
+    st = inside(cluster, STATUS, str(out))
+    assert st.returncode == 0, st.stdout + st.stderr
+    lines = st.stdout.strip().splitlines()
+    assert len(lines) == 2 and all(ln.endswith("  complete") for ln in lines)
+    array = slurm.read_record(str(out))["submissions"][-1]["array"]
+    assert [r["ProcCnt"] for r in jobcomp(cluster) if r.get("ArrayJobId") == array] == ["2"]
+    assert "module load yade" in "".join(p.read_text() for p in (out / "logs").glob("slurm-*.out"))
+    st = inside(cluster, STATUS, str(bad))
+    assert st.returncode == 1
+    assert all("a --setup line failed (exit 1), the run did not start" in ln
+               for ln in st.stdout.strip().splitlines())
+    assert not list(bad.glob("*.h5"))
 
 
 def test_the_stop_mark_is_what_the_runs_print():
@@ -534,7 +739,8 @@ def on_term(signum, frame):
         print("chute.py: SIGTERM received: stopping at the end of this chunk", file=sys.stderr,
               flush=True)
 signal.signal(signal.SIGTERM, on_term)
-with open(os.environ["STUB_PID"], "w") as f:
+line = os.environ["YADE_BATCH"].rsplit(":", 1)[1]
+with open(os.environ["STUB_PID"] + "." + line, "w") as f:
     f.write(str(os.getpid()))
 end = time.time() + float(os.environ.get("STUB_RUN", "30"))
 while time.time() < end and n == 0:
@@ -542,49 +748,131 @@ while time.time() < end and n == 0:
 if n:
     time.sleep(3)               # the rest of the chunk: a passed-on second SIGTERM counts here
 print(f"terms={n} batch={os.environ['YADE_BATCH']} omp={os.environ['OMP_NUM_THREADS']} "
-      f"cwd={os.getcwd()} args={' '.join(sys.argv[1:])}", flush=True)
+      f"cwd={os.getcwd()} args={' '.join(sys.argv[1:])} setup={os.environ.get('SETUP_DONE')}",
+      flush=True)
 sys.exit(4 if n else 0)
 '''
 
 
-@pytest.mark.parametrize("who", ["none", "shell", "shell and run"])
-def test_batch_shell_passes_sigterm_on_once_and_requeues_after_exit_4(tmp_path, who):
-    """The array script without SLURM, around a stub run: SIGTERM to the batch shell only
-    (--signal=B:, scancel --batch) or to every process (scancel --full, preemption) reaches the
-    run exactly once; exit 4 makes the shell requeue its own job; the exit record is written."""
+def _stub_task(tmp_path, names, pack=1, setup=(), env=None):
+    '''The array script around a stub run, without SLURM: (script, env, out, pid file stem).'''
     root, out, bin_ = tmp_path / "pkg", tmp_path / "runs", tmp_path / "bin"
     for d in (root / "tools", out, bin_):
-        d.mkdir(parents=True)
+        d.mkdir(parents=True, exist_ok=True)
     (root / "tools" / "yade").write_text(STUB_YADE)
-    (bin_ / "scontrol").write_text(f'#!/bin/sh\necho "$@" > {tmp_path}/scontrol.args\n')
-    for f in (root / "tools" / "yade", bin_ / "scontrol"):
-        f.chmod(0o755)
+    (bin_ / "scontrol").write_text(f'#!/bin/sh\necho "$@" >> {tmp_path}/scontrol.args\n')
     script = tmp_path / "a.sbatch"
     script.write_text(slurm.array_script(root=str(root), out=str(out), jobs_table="/x/j.table",
-                                         names=["r0", "r1"], array="0-1", time_s=600,
-                                         lead_s=120))
-    env = dict(os.environ, SLURM_ARRAY_TASK_ID="1", SLURM_ARRAY_JOB_ID="70", SLURM_JOB_ID="77",
-               PATH=f"{bin_}:{os.environ['PATH']}", STUB_PID=str(tmp_path / "pid"),
-               STUB_RUN="1" if who == "none" else "30")
-    shell = subprocess.Popen(["sh", str(script)], env=env)
-    deadline = time.time() + 20
-    while not (tmp_path / "pid").exists() and time.time() < deadline:
+                                         names=names, array="0-1", time_s=600, lead_s=120,
+                                         pack=pack, setup=setup))
+    for f in (root / "tools" / "yade", bin_ / "scontrol", script):
+        f.chmod(0o755)
+    env = dict(os.environ, SLURM_ARRAY_JOB_ID="70", SLURM_JOB_ID="77",
+               PATH=f"{bin_}:{os.environ['PATH']}", STUB_PID=str(tmp_path / "pid"), **(env or {}))
+    return script, env, out
+
+
+def _wait_for(path, timeout=20):
+    deadline = time.time() + timeout
+    while not path.exists() and time.time() < deadline:
         time.sleep(0.05)
     time.sleep(0.2)
-    run_pid = int((tmp_path / "pid").read_text())
-    if who != "none":
+    return int(path.read_text())
+
+
+@pytest.mark.parametrize("who", ["none", "USR1 to the shell", "TERM to the shell",
+                                 "TERM to the shell and the run", "KILL to the run"])
+def test_batch_shell_requeues_only_for_the_time_limit(tmp_path, who):
+    '''The array script (run by its own #!/bin/bash, without SLURM) around a stub run: the time
+    limit's USR1 to the batch shell (--signal=B:USR1) reaches the run once as SIGTERM and the
+    shell requeues its task after exit 4; a SIGTERM to the shell (scancel --batch) or to every
+    process (scancel, preemption, scontrol requeue) reaches the run once and is not followed by
+    a requeue of the task's own (SLURM requeues where it wants to); a SIGKILLed run is recorded
+    with exit 137. The exit record says which signal stopped the task.'''
+    script, env, out = _stub_task(tmp_path, ["r0", "r1"],
+                                  env=dict(SLURM_ARRAY_TASK_ID="1",
+                                           STUB_RUN="1" if who == "none" else "30"))
+    shell = subprocess.Popen([str(script)], env=env)
+    run_pid = _wait_for(tmp_path / "pid.3")
+    if who.startswith("USR1"):
+        shell.send_signal(10)
+    elif who.startswith("TERM"):
         shell.send_signal(15)
-        if who == "shell and run":
+        if who.endswith("the run"):
             os.kill(run_pid, 15)
-    assert shell.wait(timeout=30) == (0 if who == "none" else 4)
+    elif who.startswith("KILL"):
+        os.kill(run_pid, 9)
+    expected = {"none": 0, "KILL to the run": 137}.get(who, 4)
+    assert shell.wait(timeout=30) == expected
     log = (out / "logs" / "r1.log").read_text()
-    assert f"terms={0 if who == 'none' else 1} batch=/x/j.table:3 omp=1 cwd={out}" in log
-    assert f"-n -j 1 -x {root}/yade_scripts/chute.py" in log
+    if who != "KILL to the run":
+        assert f"terms={0 if who == 'none' else 1} batch=/x/j.table:3 omp=1 cwd={out}" in log
+        assert f"-n -j 1 -x {tmp_path}/pkg/yade_scripts/chute.py" in log
     rec = slurm.parse_exit_record((out / "slurm" / "tasks" / "r1.exit").read_text())
-    assert rec["exit"] == (0 if who == "none" else 4) and rec["array"] == "70_1"
+    assert rec["exit"] == expected and rec["array"] == "70_1" and rec["stage"] == "run"
+    assert rec["stop"] == {"USR1 to the shell": "USR1", "TERM to the shell": "TERM",
+                           "TERM to the shell and the run": "TERM"}.get(who, "")
+    started = slurm.parse_start_record((out / "slurm" / "tasks" / "r1.start").read_text())
+    assert started["array"] == "70_1" and started["restarts"] == 0
     requeued = tmp_path / "scontrol.args"
-    assert (requeued.read_text().split() == ["requeue", "70_1"]) if who != "none" else \
-        not requeued.exists()
+    if who.startswith("USR1"):
+        assert requeued.read_text().split() == ["requeue", "70_1"]
+    else:
+        assert not requeued.exists()
+    if who == "KILL to the run":
+        assert "killed by signal 9 (exit 137)" in log
+
+
+def test_a_packed_task_runs_its_rows_side_by_side_and_skips_the_done_ones(tmp_path):
+    '''--pack 2: task 0 runs rows 0 and 1 at once; the time limit's USR1 stops both (one
+    SIGTERM each) and requeues the task once; in the next attempt a row done in the first is
+    not run again.'''
+    script, env, out = _stub_task(tmp_path, ["r0", "r1", "r2"], pack=2,
+                                  env=dict(SLURM_ARRAY_TASK_ID="0"))
+    shell = subprocess.Popen([str(script)], env=env)
+    _wait_for(tmp_path / "pid.2")
+    _wait_for(tmp_path / "pid.3")
+    shell.send_signal(10)
+    assert shell.wait(timeout=30) == 4
+    assert (tmp_path / "scontrol.args").read_text().split() == ["requeue", "70_0"]
+    for name, line in (("r0", 2), ("r1", 3)):
+        assert f"terms=1 batch=/x/j.table:{line} " in (out / "logs" / f"{name}.log").read_text()
+        assert slurm.parse_exit_record((out / "slurm" / "tasks" / f"{name}.exit").read_text())[
+            "exit"] == 4
+    assert not (out / "logs" / "r2.log").exists()          # task 1's row
+    # the next attempt, with r0 done in this one: only r1 runs
+    (out / "slurm" / "tasks" / "r0.exit").write_text(
+        "exit=0 job=77 array=70_0 restarts=0 stop= stage=run end=x\n")
+    for f in tmp_path.glob("pid.*"):
+        f.unlink()
+    again = subprocess.run([str(script)], env=dict(env, SLURM_RESTART_COUNT="1", STUB_RUN="1"),
+                           timeout=60)
+    assert again.returncode == 0
+    assert not (tmp_path / "pid.2").exists() and (tmp_path / "pid.3").exists()
+    assert "start 2" in (out / "logs" / "r1.log").read_text()
+    assert "start 2" not in (out / "logs" / "r0.log").read_text()
+
+
+def test_setup_lines_run_in_bash_and_a_failing_one_stops_the_task(tmp_path):
+    '''--setup 'module load yade' with ``module`` a bash function exported by the submitting
+    shell (as environment modules and Lmod define it): under #!/bin/bash it runs in the job's
+    shell and its exports reach the run (dash, the #!/bin/sh of Debian, ignores exported
+    functions: "module: not found"). A failing setup line ends the task before any run starts,
+    with an exit record that says so.'''
+    module = {"BASH_FUNC_module%%": '() {  export SETUP_DONE="$*"\n}'}
+    script, env, out = _stub_task(tmp_path, ["r0"], setup=["module load yade"],
+                                  env=dict(module, SLURM_ARRAY_TASK_ID="0", STUB_RUN="0.5"))
+    assert subprocess.run([str(script)], env=env, timeout=60).returncode == 0
+    assert "setup=load yade" in (out / "logs" / "r0.log").read_text()
+    bad, env, out = _stub_task(tmp_path / "bad", ["r0"], setup=["module load nothing-here"],
+                               env=dict(SLURM_ARRAY_TASK_ID="0", STUB_RUN="0.5"))
+    res = subprocess.run([str(bad)], env=env, timeout=60, capture_output=True, text=True)
+    assert res.returncode == 127 and "setup line failed (exit 127): module load" in res.stderr
+    rec = slurm.parse_exit_record((out / "slurm" / "tasks" / "r0.exit").read_text())
+    assert rec["stage"] == "setup" and rec["exit"] == 127
+    assert not (tmp_path / "bad" / "pid.2").exists()
+    line = slurm.classify(None, None, rec)
+    assert line.startswith("failed: a --setup line failed (exit 127)")
 
 
 def test_a_queued_row_is_left_alone_when_submitting_again(tmp_path):
