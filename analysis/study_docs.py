@@ -540,7 +540,10 @@ def cost_table(runs, ramps):
         q1, q2, q3 = np.percentile(ratio, [25, 50, 75])
         lines += ["", f"Against the cost model (`lib.batch.job_cost`: the tEnd cap at the unloaded "
                       f"{batch.RATE / 1e6:.1f}e6 particle-steps per second of `lib.batch.RATE`, "
-                      f"which `campaigns/estimate` and `--until` use), the {len(ratio)} chute "
+                      f"which `--until` uses; `campaigns/estimate` and the SLURM time limits use "
+                      f"the median the committed runs reached, "
+                      f"{batch.calibrated_rate() / 1e6:.2f}e6, `lib.batch.calibrated_rate`), "
+                      f"the {len(ratio)} chute "
                       f"runs took {q2:.2f} times their estimate (median; quartiles {q1:.2f}–"
                       f"{q3:.2f}): most stop before the cap, but the machine ran slower than "
                       f"unloaded. For three jobs in four to end before an `--until` deadline "
@@ -552,20 +555,22 @@ def cost_table(runs, ramps):
 def estimate_block(table=PAPER_TABLE):
     """Markdown: what campaigns/estimate says of the paper's campaign from scratch (its rows
     with their laws, then with the slow ramps too) on 2 cores and on the cores that reach its
-    critical path: the numbers follow the table instead of being copied."""
+    critical path, at the rate the committed runs reached (lib.batch.calibrated_rate), and
+    which chain the critical path is: the numbers follow the table and the results instead of
+    being copied."""
     def estimate(*args):
         out = subprocess.run([sys.executable, os.path.join(ROOT, "campaigns", "estimate"), table,
                               *args], capture_output=True, text=True, check=True).stdout
-        return out.strip().splitlines()[-2:]
+        return out.strip().splitlines()[-3:]
 
     lines = []
     for extra in (["--laws"], ["--laws", "--ramps"]):
-        total, on_two = estimate(*extra, "--cores", "2")
+        _, total, on_two = estimate(*extra, "--cores", "2")
         cores = re.search(r"--array-limit (\d+)", on_two).group(1)
-        wide, slurm_line = estimate(*extra, "--cores", cores)
+        chain, wide, slurm_line = estimate(*extra, "--cores", cores)
         name = "`campaigns/estimate campaigns/paper.table " + " ".join(extra)
         lines += [f"- {name} --cores 2`: {total}", f"- {name} --cores {cores}`: {wide}; "
-                  f"{slurm_line}"]
+                  f"{slurm_line}", f"  ({chain})"]
     return "\n".join(lines)
 
 
