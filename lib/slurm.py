@@ -218,8 +218,8 @@ def array_script(*, root, out, jobs_table, names, array, time_s, lead_s, partiti
     requeue``, a preemption, the time limit itself): the shell passes it on where a run did not
     get it from SLURM as well, and does not requeue, so a user's ``scancel`` ends the task with
     its checkpoint kept, and SLURM itself requeues the task after a preemption in
-    ``PreemptMode=REQUEUE`` and after ``scontrol requeue``. A row whose run completed in an
-    earlier attempt of the task is not run again."""
+    ``PreemptMode=REQUEUE`` and after ``scontrol requeue``. A row whose run ended in an
+    earlier attempt of the task (complete, refused or broken) is not run again."""
     _check_extra(extra)
     _check_setup(setup)
     if pack < 1:
@@ -263,8 +263,9 @@ declare -A pid marks
 todo=()
 for r in "${{rows[@]}}"; do
     name=${{NAMES[$r]}}
-    # done in an earlier attempt of this task: not again (its result exists)
-    if grep -qs "^exit=0 .* array=$task " "$DIR/slurm/tasks/$name.exit"; then continue; fi
+    # ended in an earlier attempt of this task (complete, refused or broken: its result or its
+    # refusal stands), not again; a row stopped (4), killed or not written (5) goes on
+    if grep -qsE "^exit=(0|2|3) .* array=$task " "$DIR/slurm/tasks/$name.exit"; then continue; fi
     log="$DIR/logs/$name.log"
     echo "=== SLURM job ${{SLURM_JOB_ID:-}} (task $task), start $((${{SLURM_RESTART_COUNT:-0}} + 1)), $(date -u +%Y-%m-%dT%H:%M:%SZ) on $(hostname)" >> "$log"
     attempt "$DIR/slurm/tasks/$name.start"

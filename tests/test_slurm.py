@@ -840,9 +840,9 @@ def test_a_packed_task_runs_its_rows_side_by_side_and_skips_the_done_ones(tmp_pa
         assert slurm.parse_exit_record((out / "slurm" / "tasks" / f"{name}.exit").read_text())[
             "exit"] == 4
     assert not (out / "logs" / "r2.log").exists()          # task 1's row
-    # the next attempt, with r0 done in this one: only r1 runs
+    # the next attempt, with r0 ended in this one (broken: exit 3): only r1 runs
     (out / "slurm" / "tasks" / "r0.exit").write_text(
-        "exit=0 job=77 array=70_0 restarts=0 stop= stage=run end=x\n")
+        "exit=3 job=77 array=70_0 restarts=0 stop= stage=run end=x\n")
     for f in tmp_path.glob("pid.*"):
         f.unlink()
     again = subprocess.run([str(script)], env=dict(env, SLURM_RESTART_COUNT="1", STUB_RUN="1"),
