@@ -575,8 +575,9 @@ def test_time_limit_signal_and_preemption_requeue_and_resume(cluster, tmp_path):
     ramps = rec["submissions"][-1]["ramps"]
     names = rec["submissions"][-1]["tasks"]
     logs = [out / "logs" / f"{n}.log" for n in names]
-    limits = dict(ln.split("|") for ln in inside(cluster, "squeue", "-h", "-o", "%i|%l").stdout.split())
-    assert limits[array + "_[0-1]"] == "30:00" or limits.get(array + "_0") == "30:00"
+    limits = dict(ln.split("|") for ln in
+                  inside(cluster, "squeue", "-h", "-r", "-o", "%i|%l").stdout.split())
+    assert limits[f"{array}_0"] == limits[f"{array}_1"] == "30:00"
     assert {limits[j] for j in ramps.values()} == {"10:00"}     # the ramps' own, from their cost
     seen = []
     _until(cluster, lambda: _says(logs[0], "\nt=") and _says(logs[1], "\nt="), seen)
