@@ -193,15 +193,20 @@ def figure(pts, path):
 
 def claims_rows(runs, theta=17.0, height=30.0):
     """Markdown: claims (iii), (iv) and (vii) of the paper re-stated with the consistent fields,
-    from the consistent results of ``runs`` at ``theta`` (deg) and ``height`` (d_s):
+    from the consistent results of ``runs`` at ``theta`` (deg) and ``height`` (d_s), per
+    mixture the one averaged over the most samples:
 
     (iii) the solid fraction of the centres on a kernel of half the largest grain (w = D_r / 2,
     at least 1 d_s), which averages out the grain-scale layering of nu, stays within 0.05 of
     0.8 over the central part; (iv) P follows the weight of the centres within 1 % in every
     central bin, and sum tau / sum P is tan theta within 2 %; (vii) I_D / I_mono at equal
     pressure (lib.rheology.collapse) with both flows on the consistent fields."""
-    at = {params.mixture_key(r.attrs["Dr"], r.attrs["Sr"]): r for _, r in consistent_runs(runs)
-          if float(r.attrs["theta"]) == theta and float(r.attrs["H"]) == height}
+    at = {}
+    for _, r in consistent_runs(runs):      # per mixture its most precise average: most samples
+        k = params.mixture_key(r.attrs["Dr"], r.attrs["Sr"])
+        if (float(r.attrs["theta"]) == theta and float(r.attrs["H"]) == height
+                and (k not in at or r.profiles.n_samples > at[k].profiles.n_samples)):
+            at[k] = r
     if not at:
         return "No result with the consistent fields at this slope and height yet."
     lines = ["| claim | measure | per flow (consistent fields) | verdict |", "|---|---|---|---|"]
