@@ -215,7 +215,7 @@ class Checkpoints:
         try:
             if save_scene is not None:
                 save_scene(scene)
-            np.savez(tmp, info=np.array(json.dumps(info)), **arrays)
+            np.savez_compressed(tmp, info=np.array(json.dumps(info)), **arrays)
         except BaseException:
             self.discard(scene, tmp)
             raise

@@ -213,10 +213,11 @@ def test_a_full_disk_at_the_end_exits_5_and_keeps_what_it_can(tmp_path, tmpfs):
 
 
 def test_a_file_size_limit_at_the_end_exits_5_and_leaves_no_lock(tmp_path):
-    # ulimit -f: EFBIG, not ENOSPC (the checkpoints fit, the result does not)
+    # ulimit -f: EFBIG, not ENOSPC (the checkpoints fit, the result does not: in this run the
+    # compressed checkpoint record takes about 62 kB, the result 132 kB; sh counts 512 B blocks)
     out = tmp_path / "r.h5"
     cmd = " ".join([YADE, "-n", "-j", "1", "-x", CHUTE, *TINY, f"out={out}"])
-    res = subprocess.run(["sh", "-c", f"ulimit -f 80; exec {cmd}"], capture_output=True,
+    res = subprocess.run(["sh", "-c", f"ulimit -f 190; exec {cmd}"], capture_output=True,
                          text=True, timeout=300, cwd=ROOT, env=dict(os.environ, OMP_NUM_THREADS="1"))
     assert res.returncode == 5, res.stdout[-1500:] + res.stderr[-1500:]
     last = [ln for ln in res.stderr.splitlines() if ln.startswith("chute.py:")][-1]
