@@ -76,17 +76,24 @@ def test_failed_final_write_keeps_the_run_and_resume_writes_it_in_a_moved_folder
     assert sorted(os.listdir(tmp_path / "b")) == ["r.h5"]                 # no scene (saveScene=0)
 
 
+
+def _launch(args, out, log, mark, wait):
+    """A chute run in the background, its output in ``log``, once ``mark`` is in the log (or it
+    ended, or ``wait`` seconds passed): the running process."""
+    proc = subprocess.Popen([YADE, "-n", "-j", "1", "-x", CHUTE, *args, f"out={out}"], cwd=ROOT,
+                            stdout=open(log, "w"), stderr=subprocess.STDOUT,
+                            start_new_session=True)
+    deadline = time.time() + wait
+    while mark not in log.read_text() and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.1)
+    return proc
+
 def interrupted(tmp_path, name, extra=()):
     """A run stopped by SIGTERM after its first chunk: exit 4 with a checkpoint."""
     out, log = tmp_path / f"{name}.h5", tmp_path / f"{name}.log"
     args = [a for a in TINY if not a.startswith(("tEnd", "progressEvery"))] + [
         "tEnd=20", "progressEvery=0.05", *extra]
-    proc = subprocess.Popen([YADE, "-n", "-j", "1", "-x", CHUTE, *args, f"out={out}"], cwd=ROOT,
-                            stdout=open(log, "w"), stderr=subprocess.STDOUT,
-                            start_new_session=True)
-    deadline = time.time() + 300
-    while "/20 (" not in log.read_text() and proc.poll() is None and time.time() < deadline:
-        time.sleep(0.1)
+    proc = _launch(args, out, log, "/20 (", 300)
     os.kill(proc.pid, signal.SIGTERM)
     assert proc.wait(timeout=120) == 4, log.read_text()[-2000:]
     return out, args
@@ -97,12 +104,7 @@ def test_sigterm_stops_a_long_chunk_within_seconds(tmp_path):
     out, log = tmp_path / "l.h5", tmp_path / "l.log"
     args = [a for a in TINY if not a.startswith(("tEnd", "progressEvery"))] + [
         "tEnd=400", "progressEvery=1", "ckptEvery=1e6"]        # one chunk of a minute or more
-    proc = subprocess.Popen([YADE, "-n", "-j", "1", "-x", CHUTE, *args, f"out={out}"], cwd=ROOT,
-                            stdout=open(log, "w"), stderr=subprocess.STDOUT,
-                            start_new_session=True)
-    deadline = time.time() + 120
-    while "grains," not in log.read_text() and proc.poll() is None and time.time() < deadline:
-        time.sleep(0.1)
+    proc = _launch(args, out, log, "grains,", 120)
     time.sleep(1.0)
     t0 = time.time()
     os.kill(proc.pid, signal.SIGTERM)
