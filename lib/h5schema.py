@@ -46,8 +46,10 @@ DATASETS = {
     "profiles/nu": ("n", "1", "areal solid fraction"),
     "profiles/nu_s": ("n", "1", "areal solid fraction of small grains"),
     "profiles/nu_l": ("n", "1", "areal solid fraction of large grains"),
-    "profiles/vx": ("n", "sqrt(g d_s)", "mass-weighted mean velocity along the flow"),
-    "profiles/sigma": ("n,2,2", "rho g d_s", "stress tensor [[xx,xy],[yx,yy]], compressive positive"),
+    "profiles/vx": ("n", "sqrt(g d_s)", "mean velocity along the flow: the centres' momentum over their mass on the kernel "
+                    "of width profiles.attrs['cg_width'] (lib.cg); results without it: mass-weighted over disk areas in the bins"),
+    "profiles/sigma": ("n,2,2", "rho g d_s", "stress tensor [[xx,xy],[yx,yy]], compressive positive, on the same kernel as vx "
+                       "(results without cg_width: slab averages)"),
     "profiles/sigma_kin": ("n,2,2", "rho g d_s", "kinetic part of sigma"),
     "profiles/nu_err": ("n", "1", "standard error of nu (block averaging)"),
     "profiles/nu_s_err": ("n", "1", "standard error of nu_s"),
