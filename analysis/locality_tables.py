@@ -125,7 +125,7 @@ def locality_table(pts):
     rows = ["| mixture | H (d_s) | large layers | slopes (°) | points (consistent) | φ | b |",
             "|---|---|---|---|---|---|---|"]
     verdicts = ["", "| mixture | heights | points | φ (all heights) | b (all heights) | χ²/dof "
-                "| χ²/dof per height (sum) | p of one law | single-slope heights (z) | local? |",
+                "| χ²/dof per height (sum) | p of one law | single-slope heights: z from the other heights' law, the b it implies | local? |",
                 "|---|---|---|---|---|---|---|---|---|---|"]
     for loc in locality.locality(pts):
         name = params.mixture_name(*loc.key)
@@ -141,7 +141,8 @@ def locality_table(pts):
         one = loc.one
         per_chi = sum(law.chi2 for law in loc.per.values())
         per_dof = sum(law.dof for law in loc.per.values())
-        alone = ", ".join(f"H {h:g}: {z:+.1f}" for h, z in loc.alone.items()) or "–"
+        alone = ", ".join(f"H {h:g}: z {z:+.1f}, b {pm(*loc.implied_b[h])} at the others' φ"
+                          for h, z in loc.alone.items()) or "–"
         verdict = {True: "yes", False: "no", None: "not testable"}[loc.local]
         verdicts.append(
             f"| {name} | {', '.join(f'{h:g}' for h in loc.heights)} | {len(mine)} | "

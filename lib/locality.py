@@ -6,7 +6,7 @@ whatever H. A law per height has 2 (n_H - 1) more parameters than one law for al
 the law is local, the drop in chi^2 they buy is chi^2-distributed with that many degrees of
 freedom (the likelihood-ratio test of nested linear fits with known errors). A height measured
 at one slope only has no line of its own: its point is judged by its distance, in standard
-errors, from the common law.
+errors, from the law of the other heights.
 """
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ from scipy import stats as sps
 
 from . import friction
 
-__all__ = ["Point", "Law", "Locality", "SIGNIFICANCE", "fit", "locality", "large_layers"]
+__all__ = ["Point", "Law", "Locality", "SIGNIFICANCE", "fit", "implied_b", "locality", "large_layers"]
 
 #: probability below which the common law is rejected
 SIGNIFICANCE = 0.05
@@ -56,10 +56,12 @@ class Law:
 @dataclasses.dataclass(frozen=True)
 class Locality:
     """One mixture: ``one``, its law over all heights; ``per``, {H: Law} for heights with at
-    least two slopes; ``alone``, {H: z} for heights with one point (its distance from ``one``
-    in standard errors); ``p``, the probability that a local law leaves the chi^2 drop of the
+    least two slopes; ``alone``, {H: z} for heights with one point (its distance in standard
+    errors from the law of the other heights, which it does not pull); ``p``, the probability that a local law leaves the chi^2 drop of the
     per-height laws (NaN when fewer than two heights have a line); ``local``: not rejected at
-    :data:`SIGNIFICANCE` (and no single point beyond 3 sigma), None when it cannot be tested."""
+    :data:`SIGNIFICANCE` (and no single point beyond 3 sigma), None when it cannot be tested;
+    ``implied_b``, {H: (b, err)} for the heights with one point: the b their point gives with
+    the phi of the other heights (:func:`implied_b`)."""
 
     key: tuple
     heights: tuple
@@ -68,6 +70,7 @@ class Locality:
     alone: dict
     p: float
     local: bool | None
+    implied_b: dict = dataclasses.field(default_factory=dict)
 
 
 def fit(points) -> Law | None:
@@ -86,6 +89,15 @@ def _z(point, law):
     return float(r / math.hypot(point.mu_err, law.b * point.I_D_err))
 
 
+def implied_b(point, law):
+    """(b, err): the slope of eq. (7) through ``point`` with ``law``'s phi, b = (mu* - phi)/I_D,
+    errors of mu*, phi and I_D propagated (phi and b's anticorrelation ignored: phi held)."""
+    b = (point.mu - law.phi) / point.I_D
+    err = math.sqrt((point.mu_err ** 2 + law.phi_err ** 2) / point.I_D ** 2
+                    + (b / point.I_D) ** 2 * point.I_D_err ** 2)
+    return float(b), float(err)
+
+
 def locality(points) -> list:
     """:class:`Locality` of each mixture among ``points`` (:class:`Point`), sorted by key."""
     out = []
@@ -93,14 +105,17 @@ def locality(points) -> list:
         mine = [p for p in points if p.key == key]
         heights = tuple(sorted({p.H for p in mine}))
         one = fit(mine)
-        per, alone = {}, {}
+        per, alone, implied = {}, {}, {}
         for h in heights:
             at = [p for p in mine if p.H == h]
             law = fit(at)
             if law is not None:
                 per[h] = law
-            elif one is not None:
-                alone[h] = _z(at[0], one) if len(at) == 1 else float("nan")
+                continue
+            others = fit([p for p in mine if p.H != h])     # the law it is to be judged by
+            if others is not None:
+                alone[h] = _z(at[0], others) if len(at) == 1 else float("nan")
+                implied[h] = implied_b(at[0], others) if len(at) == 1 else (math.nan, math.nan)
         p, local = float("nan"), None
         if one is not None and len(per) >= 2:
             drop = one.chi2 - sum(law.chi2 for law in per.values())
@@ -110,7 +125,7 @@ def locality(points) -> list:
             local = bool((not math.isfinite(p) or p >= SIGNIFICANCE)
                          and all(abs(z) <= 3 for z in alone.values() if math.isfinite(z)))
         out.append(Locality(key=key, heights=heights, one=one, per=per, alone=alone, p=p,
-                            local=local))
+                            local=local, implied_b=implied))
     return out
 
 

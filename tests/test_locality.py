@@ -48,3 +48,11 @@ def test_a_height_with_one_slope_is_judged_by_its_distance():
 def test_large_grain_layers():
     assert locality.large_layers(30, 0.75, 8) == pytest.approx(2.8125)
     assert locality.large_layers(30, 0, 1) == 0
+
+
+def test_the_b_a_single_point_implies():
+    law = locality.Law(phi=0.25, phi_err=0.0, b=0.6, b_err=0.05, chi2=0.0, dof=1, n=3)
+    pt = locality.Point(key=(8.0, 0.75), H=50, theta=17, I_D=0.07, I_D_err=0.0, mu=0.32,
+                        mu_err=0.0035)
+    b, err = locality.implied_b(pt, law)
+    assert b == pytest.approx(1.0) and err == pytest.approx(0.05)
