@@ -7,8 +7,8 @@
 - bulk solid fraction and measured height;
 - momentum balance of a steady uniform flow (eq. 3): P = sigma_yy against g cos(theta)
   int_y nu dy', and tau / P against tan(theta), per bin with block errors; the largest relative
-  deviation over the bulk bins (default: the central part, lib.rheology.central_part);
-- v_x(y), D(y) (eq. 4), I(y), I_D(y) per bin; the flow summary (lib.rheology.flow_point);
+  deviation over the bulk bins (default: the central part, lib.physics.rheology.central_part);
+- v_x(y), D(y) (eq. 4), I(y), I_D(y) per bin; the flow summary (lib.physics.rheology.flow_point);
 - cost: wall time, steps and particle-steps per second.
 """
 import argparse
@@ -19,7 +19,9 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 import numpy as np  # noqa: E402
 
-from lib import aggregate, inputs, rheology, summary  # noqa: E402
+from lib.study import aggregate  # noqa: E402
+from lib.run import inputs, summary  # noqa: E402
+from lib.physics import rheology  # noqa: E402
 
 
 def main(argv=None):

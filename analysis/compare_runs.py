@@ -6,7 +6,7 @@ Writes DIR/NAME.png (time series of the mean v_x and of the large grains' mass c
 run's averaging window marked; profiles v_x(y), D(y) of eq. 4 and I_D(y) of eq. 6 with error
 bars) and DIR/NAME.md: one row per run with status, steady state, when the detector found it (t_steady),
 the averaging window, and
-<v_x>, <I_D>, <mu*>, <I> and the central <D> (lib.aggregate.summarise, the honest errors of lib.errors), their deviation
+<v_x>, <I_D>, <mu*>, <I> and the central <D> (lib.study.aggregate.summarise, the honest errors of lib.physics.errors), their deviation
 from the first run in its combined errors (z), and the large grains' mean height over the
 averaging window. The question it answers: do two starts (a random and a layered deposit, say)
 end in the same steady state, and how long did each take to get there?
@@ -24,14 +24,16 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from lib import aggregate, benchmark, inputs, rheology, summary  # noqa: E402
+from lib.study import aggregate, benchmark  # noqa: E402
+from lib.run import inputs, summary  # noqa: E402
+from lib.physics import rheology  # noqa: E402
 
 QUANTITIES = (("vx_mean", "<v_x>"), ("I_D", "<I_D>"), ("mu_star", "<mu*>"), ("I", "<I>"),
               ("D_central", "<D> (central part)"))
 
 
 def averaging_window(a):
-    """(t_from, t_to) of a run's averaging window (t0): lib.summary.averaging_window."""
+    """(t_from, t_to) of a run's averaging window (t0): lib.run.summary.averaging_window."""
     return summary.averaging_window(a)
 
 

@@ -3,7 +3,7 @@
     python3 analysis/export_vtk.py RUN.h5 --out DIR [--every K] [--overwrite]
 
 RUN.h5 is a chute result with frames (``framesEvery`` > 0). Writes DIR/<run>.pvd and, per kept
-frame, DIR/<run>_<k>.vtp (VTK XML PolyData, ASCII; lib.vtkxml): points (x, y, 0) in d_s with
+frame, DIR/<run>_<k>.vtp (VTK XML PolyData, ASCII; lib.run.vtkxml): points (x, y, 0) in d_s with
 the point data radius (d_s), species (0 small, 1 large), velocity (3-vector, sqrt(g d_s)) and
 spin (omega_z, 1/t0); the bed as DIR/<run>_bed.vtp (species 2, at rest). Open the .pvd in
 ParaView and draw the disks with a Glyph filter (docs/method.md).
@@ -20,7 +20,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 import numpy as np  # noqa: E402
 
-from lib import h5schema, inputs, vtkxml  # noqa: E402
+from lib.run import h5schema, inputs, vtkxml  # noqa: E402
 
 EXIT_REFUSED = 2
 

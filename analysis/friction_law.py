@@ -3,13 +3,13 @@
     python3 analysis/friction_law.py RUN.h5 [RAMP.h5 ...] --out DIR
 
 Each complete chute result whose flow is 'steady' gives one point (<I_D>, <mu*>) with its
-honest errors (lib.summary); each theta-ramp file gives one point per window, its errors
-scaled to the windows' scatter about the ramp's trend (lib.friction.window_errors; a ramp with
+honest errors (lib.run.summary); each theta-ramp file gives one point per window, its errors
+scaled to the windows' scatter about the ramp's trend (lib.physics.friction.window_errors; a ramp with
 too few windows to measure it is skipped with the reason). Points are
 grouped by mixture {Dr; Sr} (Sr = 0 is the quasi-monodisperse reference, whatever Dr says) and
-by method (lib/frictionmethods.py): 'c' the steady runs, 'a' the slow ramps, 'b' the fast
+by method (lib/study/frictionmethods.py): 'c' the steady runs, 'a' the slow ramps, 'b' the fast
 up-down ramp pairs, 'ramp' ramps at any other rate. Every group with at least three points
-at two or more slopes is fitted with errors in both I_D and mu* (lib/friction.py, York's
+at two or more slopes is fitted with errors in both I_D and mu* (lib/physics/friction.py, York's
 line: no regression dilution by the windows' scatter in I_D). Writes DIR/friction_law.csv
 (columns kind (the method), Dr, Sr, n, phi, phi_err, b, b_err, cov (of phi and b), chi2, dof)
 and DIR/friction_law.png.
@@ -32,10 +32,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from lib import aggregate, batch, csvtable, friction, frictionmethods, inputs, params, results, summary  # noqa: E402
+from lib.study import aggregate, catalogue, cost, csvtable, frictionmethods, results  # noqa: E402
+from lib.campaigns import batch  # noqa: E402
+from lib.physics import friction, params  # noqa: E402
+from lib.run import inputs, summary  # noqa: E402
 
 FIELDS = ("kind", "Dr", "Sr", "n", "phi", "phi_err", "b", "b_err", "cov", "chi2", "dof")
-#: the groups fitted, in this order: the methods of lib/frictionmethods.py, then other ramps
+#: the groups fitted, in this order: the methods of lib/study/frictionmethods.py, then other ramps
 KINDS = tuple(frictionmethods.METHODS) + ("ramp",)
 STEADY = "c"                    #: the kind of a steady run's point
 LOST = frictionmethods.LOST     #: the cost kind of a chute run that gave no point
@@ -45,7 +48,7 @@ KIND_NAMES = {"c": "steady", "a": "slow ramp", "b": "ramp pair", "ramp": "ramp"}
 
 
 def mixture(attrs):
-    """(Dr, Sr) key of a result's attributes (lib.params.mixture_key)."""
+    """(Dr, Sr) key of a result's attributes (lib.physics.params.mixture_key)."""
     return params.mixture_key(attrs["Dr"], attrs["Sr"])
 
 
@@ -54,10 +57,10 @@ def load_points(paths, bad=None, costs=None):
     method, KINDS); skipped runs and unreadable files are reported on stderr with the reason,
     the latter also appended to the list ``bad`` if given. ``costs``, a dict if given, gets
     {(key, kind): [(theta, wall time in s, work in s), ...]} of the results used, the work
-    being the particle-steps it took at the unloaded rate of one core (lib.batch.job_cost,
+    being the particle-steps it took at the unloaded rate of one core (lib.study.cost.job_cost,
     ramp_cost): a cost that does not depend on how loaded the machine was; chute runs that
     gave no point (failed, unsteady) under the kind LOST: they were paid for all the same;
-    the runs below a law's start and the extensions (lib.aggregate.is_run_below,
+    the runs below a law's start and the extensions (lib.study.catalogue.is_run_below,
     is_extension) under TO_TARGETS, the law's work at any slope."""
     pts, bad = [], ([] if bad is None else bad)
     for path in paths:
@@ -69,7 +72,7 @@ def load_points(paths, bad=None, costs=None):
             if kind == "theta ramp":
                 attrs, ramp = inputs.read_ramp(path)
                 kind = frictionmethods.method_of("ramp", attrs) or "ramp"
-                # a window's errors understate its scatter: scaled to it (lib.friction)
+                # a window's errors understate its scatter: scaled to it (lib.physics.friction)
                 try:
                     errs = {q: friction.window_errors(ramp["theta"], ramp[q], ramp[q + "_err"])
                             for q in ("I_D", "mu_star")}
@@ -82,7 +85,7 @@ def load_points(paths, bad=None, costs=None):
                 if costs is not None:
                     costs.setdefault((mixture(attrs), kind), []).append(
                         (float(attrs["theta"]), float(attrs.get("wall_time", np.nan)),
-                         batch.ramp_cost(params.defaults(attrs), attrs["ramp_rate"],
+                         cost.ramp_cost(params.defaults(attrs), attrs["ramp_rate"],
                                          attrs["ramp_thetaEnd"])))
                 continue
             run = inputs.read_run(path)
@@ -91,7 +94,7 @@ def load_points(paths, bad=None, costs=None):
             bad.append(path)
             continue
         a = run.attrs
-        why = aggregate.why_unusable(a, run.profiles is not None)
+        why = catalogue.why_unusable(a, run.profiles is not None)
         if why:
             print(f"skip {path}: {why}", file=sys.stderr)
         else:
@@ -99,11 +102,11 @@ def load_points(paths, bad=None, costs=None):
             pts.append((mixture(a), STEADY, a["theta"], fs["I_D"], fs["I_D_err"],
                         fs["mu_star"], fs["mu_star_err"]))
         if costs is not None and np.isfinite(float(a.get("t_reached", np.nan))):
-            cost_kind = (LOST if why else TO_TARGETS if aggregate.is_extension(a)
-                         or aggregate.is_run_below(a) else STEADY)
+            cost_kind = (LOST if why else TO_TARGETS if catalogue.is_extension(a)
+                         or catalogue.is_run_below(a) else STEADY)
             costs.setdefault((mixture(a), cost_kind), []).append(
                 (float(a["theta"]), float(a.get("wall_time", np.nan)),
-                 batch.job_cost(params.defaults(dict(a, tEnd=a["t_reached"])))[2]))
+                 cost.job_cost(params.defaults(dict(a, tEnd=a["t_reached"])))[2]))
     return pts
 
 
@@ -137,7 +140,7 @@ def fit_groups(pts):
 
 def table_sources(table, directory):
     """Paths of the results in ``directory`` of the campaign table's rows at a slope the
-    friction methods start from (lib.frictionmethods.is_start_slope): the laws' sources, as
+    friction methods start from (lib.study.frictionmethods.is_start_slope): the laws' sources, as
     far as they are there."""
     out = []
     for _, row in batch.read_table(table):
@@ -157,12 +160,12 @@ def _law_fit(points, point_of):
 
 
 def target_plan(sources, paths, run_name):
-    """{mixture key: [lib.frictionmethods.Job]}: what brings the method-c law of each source
+    """{mixture key: [lib.study.frictionmethods.Job]}: what brings the method-c law of each source
     to the targets (``campaigns/friction --to-targets``). Nothing for a law that meets them
     with all its points (extensions included: the plan ends as soon as it does); else, in
     rounds k = 1, 2, ..., each waiting for the one before to end: the run k degrees (k
-    BELOW) under its start slope from its start state (lib.frictionmethods.below), and once
-    that has ended, steady or not, the extensions (lib.frictionmethods.extensions) of every
+    BELOW) under its start slope from its start state (lib.study.frictionmethods.below), and once
+    that has ended, steady or not, the extensions (lib.study.frictionmethods.extensions) of every
     point not extended yet (extensions aside), their factor from the fit of the points other
     than extensions (the runs below included), so the plan does not move as they come in.
     The next round only if the law is still short once all that has ended and its run below
@@ -171,15 +174,15 @@ def target_plan(sources, paths, run_name):
 
     ``sources`` are the laws' start results [(path, attrs)] as campaigns/friction takes them;
     ``paths`` the results of their folder; ``run_name`` the campaign's naming rule
-    (lib.batch.result_name)."""
+    (lib.campaigns.batch.result_name)."""
     points, extended = {}, set()
     for path in paths:
         kind, _, attrs = results.state(path)
         if kind != "run":
             continue
-        if aggregate.is_extension(attrs):          # steady or not: that point had its turn
+        if catalogue.is_extension(attrs):          # steady or not: that point had its turn
             extended.add(os.path.basename(str(attrs.get("init", ""))))
-        if not aggregate.why_unusable(attrs):
+        if not catalogue.why_unusable(attrs):
             points.setdefault(mixture(attrs), []).append((path, attrs))
     plan = {}
     for src, src_attrs in sources:
@@ -191,7 +194,7 @@ def target_plan(sources, paths, run_name):
         plan[key] = []
         if frictionmethods.target_factor(law["phi_err"], law["b_err"]) <= 1.0:
             continue
-        own = [(p, a) for p, a in points[key] if not aggregate.is_extension(a)]
+        own = [(p, a) for p, a in points[key] if not catalogue.is_extension(a)]
         own_law = _law_fit(own, point_of)
         # an extension's result marks its point extended, so none of these has run yet: the
         # plan goes a round lower only once this list is empty

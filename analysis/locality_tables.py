@@ -1,6 +1,6 @@
 """The "Is the law local?" blocks of docs/study.md: the weight balance of the consistent fields
-bin by bin, their dependence on the kernel width, and the friction law across heights (lib.cg,
-lib.locality). Each function takes [(path, Run)] (analysis/study_docs.load) and returns
+bin by bin, their dependence on the kernel width, and the friction law across heights (lib.physics.cg,
+lib.physics.locality). Each function takes [(path, Run)] (analysis/study_docs.load) and returns
 markdown; :func:`figure` draws mu*(I_D) coloured by H and b against H."""
 import dataclasses
 import math
@@ -16,7 +16,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from analysis.markdown import pm  # noqa: E402
-from lib import aggregate, cg, claims, locality, params, rheology, stats, summary  # noqa: E402
+from lib.study import aggregate, catalogue  # noqa: E402
+from lib.physics import cg, claims, locality, params, rheology, stats  # noqa: E402
+from lib.run import summary  # noqa: E402
 
 __all__ = ["WIDTHS", "consistent_runs", "points", "balance_table", "width_table",
            "locality_table", "figure", "claims_rows"]
@@ -30,7 +32,7 @@ def consistent_runs(runs, steady=True):
     ones, or with ``steady`` False every complete one (the balance holds in a slowly changing
     flow too: a drift of v_x by 0.5 over 500 t0 moves P by less than 0.1 %)."""
     return [(f, r) for f, r in runs if r.profiles is not None and r.profiles.cg is not None
-            and (not aggregate.why_unusable(r.attrs, True) if steady
+            and (not catalogue.why_unusable(r.attrs, True) if steady
                  else r.attrs.get("status") == "complete")]
 
 
@@ -41,10 +43,10 @@ def _label(r):
 
 
 def balance(pr, theta):
-    """Over the central bins where the balance is checked (lib.rheology.balance_bins):
+    """Over the central bins where the balance is checked (lib.physics.rheology.balance_bins):
     (largest |P/P_w - 1|, median block error of
     P/P_w - 1, largest |P - P_w| in its block errors, bins left out) of profiles ``pr``
-    (lib.rheology.weight_load's P_w)."""
+    (lib.physics.rheology.weight_load's P_w)."""
     _, _, central = rheology.central_part(pr)
     c = rheology.balance_bins(pr)
     p, _ = rheology.pressure_shear(pr.sigma)
@@ -62,7 +64,7 @@ def balance(pr, theta):
 
 def balance_table(runs):
     """Markdown: per consistent result, the weight balance over the central part with the
-    consistent fields (kernel of :data:`lib.cg.WIDTH`) and with the mixed ones of the same run
+    consistent fields (kernel of :data:`lib.physics.cg.WIDTH`) and with the mixed ones of the same run
     (branch stress on slabs against the integral of nu), the statistical error, and how many
     samples were averaged."""
     rows = ["| flow | samples | consistent: max \\|P/P_w − 1\\| | its error (median) | max z "
@@ -102,11 +104,11 @@ def width_table(runs, widths=WIDTHS):
 
 
 def points(runs):
-    """lib.locality.Point of every usable steady run of ``runs`` (the flow summary, lib.summary)."""
+    """lib.physics.locality.Point of every usable steady run of ``runs`` (the flow summary, lib.run.summary)."""
     out = []
     for _, r in runs:
         a = r.attrs
-        if aggregate.why_unusable(a, r.profiles is not None):
+        if catalogue.why_unusable(a, r.profiles is not None):
             continue
         s = summary.of(r)
         out.append(locality.Point(key=params.mixture_key(a["Dr"], a["Sr"]), H=float(a["H"]),
@@ -121,7 +123,7 @@ def locality_table(pts):
     """Markdown: per mixture and height the slopes, points (how many with the consistent
     fields), the number of large-grain layers H S_r / D_r, phi and b of that height; then per
     mixture the law over all heights, its chi^2/dof, the probability of the per-height laws'
-    chi^2 drop under one local law (lib.locality) and the verdict."""
+    chi^2 drop under one local law (lib.physics.locality) and the verdict."""
     rows = ["| mixture | H (d_s) | large layers | slopes (°) | points (consistent) | φ | b |",
             "|---|---|---|---|---|---|---|"]
     verdicts = ["", "| mixture | heights | points | φ (all heights) | b (all heights) | χ²/dof "
@@ -201,7 +203,7 @@ def claims_rows(runs, theta=17.0, height=30.0):
     at least 1 d_s), which averages out the grain-scale layering of nu, stays within 0.05 of
     0.8 over the central part; (iv) P follows the weight of the centres within 1 % in every
     central bin, and sum tau / sum P is tan theta within 2 %; (vii) I_D / I_mono at equal
-    pressure (lib.rheology.collapse) with both flows on the consistent fields."""
+    pressure (lib.physics.rheology.collapse) with both flows on the consistent fields."""
     at = {}
     for _, r in consistent_runs(runs):      # per mixture its most precise average: most samples
         k = params.mixture_key(r.attrs["Dr"], r.attrs["Sr"])

@@ -1,6 +1,6 @@
 """The friction-law methods compared (docs/study.md): per mixture and
 method its fit, marginal cost, agreement with the slow ramp and with the steady runs, and
-the campaign's choice (lib.frictionmethods.choose). Markdown from the fitted points."""
+the campaign's choice (lib.study.frictionmethods.choose). Markdown from the fitted points."""
 import math
 import os
 import sys
@@ -9,7 +9,8 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from analysis import friction_law, ramp_vs_steady  # noqa: E402
 from analysis.markdown import pm  # noqa: E402
-from lib import frictionmethods, params  # noqa: E402
+from lib.study import frictionmethods  # noqa: E402
+from lib.physics import params  # noqa: E402
 
 __all__ = ["steadiness_of_ramps", "method_rows", "to_target", "methods_table", "laws_table"]
 
@@ -38,7 +39,7 @@ def steadiness_of_ramps(runs, ramps):
 
 def method_rows(pts, fits, costs, z_steady=None):
     """[{key, method, fit, cost, wall, z_phi, z_b, z_steady, b_exact}] for every mixture with a
-    ramp method fitted: its fits by each method (lib/frictionmethods.py), the marginal cost in
+    ramp method fitted: its fits by each method (lib/study/frictionmethods.py), the marginal cost in
     core-seconds (work at the unloaded rate, and wall time), the differences from the slow
     ramp (method a) in combined standard errors, and ``z_steady`` {(key, method): largest |z|
     of a ramp method's windows against the steady runs} (0 for method c, the reference);
@@ -72,7 +73,7 @@ def method_rows(pts, fits, costs, z_steady=None):
 
 def to_target(row):
     """Factor on a method's work that brings its phi and b errors to the targets
-    (lib.frictionmethods.target_factor: errors falling as 1/sqrt(averaging time))."""
+    (lib.study.frictionmethods.target_factor: errors falling as 1/sqrt(averaging time))."""
     return frictionmethods.target_factor(row["phi_err"], row["b_err"])
 
 
@@ -103,18 +104,18 @@ def methods_table(pts, fits, costs, z_steady):
     lines += ["", f"Targets: φ to ±{frictionmethods.TARGET['phi_err']:g} and b to "
               f"±{frictionmethods.TARGET['b_err']:g} (one standard error). The top slope is "
               f"{frictionmethods.THETA_TOP:g}° or, for a mixture that does not flow steadily "
-              f"there, the highest slope where it does (`lib.frictionmethods.law_slopes`; "
+              f"there, the highest slope where it does (`lib.study.frictionmethods.law_slopes`; "
               f"the slopes column). Choice: "
               + (f"**method {best}** ({why})." if best else f"none yet ({why}).")
               + f" The campaign measures every mixture's law by method "
-              f"{frictionmethods.CAMPAIGN} (`lib.frictionmethods.CAMPAIGN`)."]
+              f"{frictionmethods.CAMPAIGN} (`lib.study.frictionmethods.CAMPAIGN`)."]
     return "\n".join(lines)
 
 
 def laws_table(pts, fits, costs, left=None):
-    """Markdown: every mixture's law by the campaign's method (lib.frictionmethods.CAMPAIGN):
+    """Markdown: every mixture's law by the campaign's method (lib.study.frictionmethods.CAMPAIGN):
     points and slopes, φ, b, χ²/dof, whether it meets the targets, the work its law runs took
-    (lib.frictionmethods.marginal_cost, core-minutes at the unloaded rate) and, for a law that
+    (lib.study.frictionmethods.marginal_cost, core-minutes at the unloaded rate) and, for a law that
     misses them, the jobs that would bring it there not run yet (``left``: {mixture key: [work
     in core-seconds of each, at most]}, analysis/friction_law.target_plan; none left: all
     have run), with a summary line."""

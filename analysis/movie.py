@@ -32,8 +32,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.collections import EllipseCollection  # noqa: E402
 
-from lib import h5schema, inputs  # noqa: E402
-from lib.frames import periodic_images  # noqa: E402
+from lib.run import h5schema, inputs  # noqa: E402
+from lib.run.frames import periodic_images  # noqa: E402
 
 EXIT_REFUSED = 2
 SMALL, LARGE, BED = "0.72", "tab:orange", "0.1"
@@ -79,7 +79,7 @@ def default_top(frames):
 
 
 class Renderer:
-    """Draws the frames of one run (:class:`lib.frames.Frames`, root attributes ``attrs``) into
+    """Draws the frames of one run (:class:`lib.run.frames.Frames`, root attributes ``attrs``) into
     RGB arrays of one size."""
 
     def __init__(self, frames, attrs, color="species", width=960, y_max=None):

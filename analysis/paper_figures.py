@@ -9,15 +9,15 @@ DIRs hold chute results and theta-ramp results (.h5). Writes to FIGDIR:
 - fig2b.png: v_x(y) of each mixture (line, with error band) against the quasi-monodisperse
   flow at the same slope (circles), and D(y) (grey, top axis), one panel per mixture (Fig. 2b);
 - fig3a.png: I_D(y) of each mixture against the quasi-monodisperse I(y) (Fig. 3a), with the
-  central part (lib.rheology.central_part) shaded;
+  central part (lib.physics.rheology.central_part) shaded;
 - fig3b.png, friction_law.csv: mu*(I_D) and the fits of eq. (7), one law per mixture by the
-  campaign's method (lib.frictionmethods.CAMPAIGN; analysis/friction_law.py), one panel per
+  campaign's method (lib.study.frictionmethods.CAMPAIGN; analysis/friction_law.py), one panel per
   S_r against the quasi-monodisperse law;
 - methods.png, friction_methods.csv: every method's points and fit, one panel per mixture
   measured by ramps as well (docs/study.md, section 2);
 - collapse.png: I_D(y) / I_mono and I(y) / I_mono against D(y) over the central part of
   each mixture at --theta, the quasi-monodisperse I taken at the same pressure
-  (lib.rheology.collapse): the paper's claim is I_D / I_mono = 1 whatever D;
+  (lib.physics.rheology.collapse): the paper's claim is I_D / I_mono = 1 whatever D;
 - phi_b.png: phi and b of eq. (7) against D_r, one curve per S_r;
 - paper_table.md: phi, b per mixture and, at --theta, <I_D> and <I> against the
   quasi-monodisperse value, the ratios and the exponent beta of the length d_s D^beta that
@@ -43,7 +43,9 @@ import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
 
 from analysis import friction_law  # noqa: E402
-from lib import aggregate, csvtable, errors, friction, frictionmethods, inputs, rheology, summary  # noqa: E402
+from lib.study import aggregate, catalogue, csvtable, frictionmethods  # noqa: E402
+from lib.physics import errors, friction, rheology  # noqa: E402
+from lib.run import inputs, summary  # noqa: E402
 
 #: input files that could not be read (reported on stderr; main exits 1)
 BAD = []
@@ -59,7 +61,7 @@ def find_files(dirs):
 def steady_runs(files, theta, skipped=None):
     """{mixture key: Run} of complete steady chute runs at ``theta`` (or, for a mixture that
     stops there, at the lowest slope below the friction-law slopes where it flows), one per
-    mixture by lib.aggregate.profile_rank (the campaign's own row; replicas with other seeds
+    mixture by lib.study.catalogue.profile_rank (the campaign's own row; replicas with other seeds
     are compared in docs/benchmark.md, not mixed into the figures), then the first file name.
     Mixtures whose runs there are unusable go to ``skipped`` {key: reason} if given."""
     found = {}
@@ -73,10 +75,10 @@ def steady_runs(files, theta, skipped=None):
             BAD.append(f)
             continue
         a = run.attrs
-        rank = aggregate.profile_rank(a, theta)
+        rank = catalogue.profile_rank(a, theta)
         if rank is None:
             continue
-        why = aggregate.why_unusable(a, run.profiles is not None)
+        why = catalogue.why_unusable(a, run.profiles is not None)
         if why:
             print(f"skip {f}: {why}", file=sys.stderr)
             if skipped is not None:
@@ -147,10 +149,10 @@ def fig2a(runs, path, theta):
     """Pictures of the flowing layer (the paper's Figs. 1 and 2a): every disk of each mixture's
     final configuration (h5schema /final) drawn to scale, small grains grey, large orange, the
     bed black, in a grid of the paper's 15 mixtures (rows D_r, columns S_r); a disk crossing the
-    periodic edge is drawn whole, split across both sides (lib.frames.periodic_images). A
+    periodic edge is drawn whole, split across both sides (lib.run.frames.periodic_images). A
     mixture without a result is a labelled empty panel. Returns the mixture keys drawn."""
     from matplotlib.collections import EllipseCollection
-    from lib.frames import periodic_images
+    from lib.run.frames import periodic_images
     drawn = [(dr, sr) for dr in FIG2A_DR for sr in FIG2A_SR
              if (dr, sr) in runs and runs[(dr, sr)].final is not None]
     if not drawn:
@@ -358,7 +360,7 @@ def fig_collapse(runs, path, theta):
 
 
 class _Point:
-    """A flow summary (lib.summary) read as I_D, I, mu with their ``_err``."""
+    """A flow summary (lib.run.summary) read as I_D, I, mu with their ``_err``."""
 
     def __init__(self, s):
         self.I_D, self.I_D_err, self.I, self.I_err = s["I_D"], s["I_D_err"], s["I"], s["I_err"]
@@ -370,7 +372,7 @@ def table(runs, fits, path, theta, skipped=None):
     mixtures without a steady flow at theta (``skipped``: {key: reason}) say so."""
     skipped = skipped or {}
     mono = runs.get((1.0, 0.0))
-    # flow summaries with the honest errors of the error model (lib.summary, lib.errors)
+    # flow summaries with the honest errors of the error model (lib.run.summary, lib.physics.errors)
     fm = _Point(summary.of(mono)) if mono is not None else None
     lines = [f"# Paper comparison (theta = {theta:g} deg for the profiles)", "",
              "| Dr | Sr | phi | b | fit points | <I_D> at theta | <I> at theta | mono <I> "
@@ -381,7 +383,7 @@ def table(runs, fits, path, theta, skipped=None):
                      and r["kind"] == frictionmethods.CAMPAIGN), None)
     keys = sorted(set(runs) | {(r["Dr"], r["Sr"]) for r in fits} | set(skipped))
     for key in keys:
-        # the campaign method's fit (lib.frictionmethods.CAMPAIGN)
+        # the campaign method's fit (lib.study.frictionmethods.CAMPAIGN)
         fit = next((r for r in fits if (r["Dr"], r["Sr"]) == key
                     and r["kind"] == frictionmethods.CAMPAIGN), None)
         phi = f"{fit['phi']:.3f} ± {fit['phi_err']:.3f}" if fit else "–"
@@ -431,10 +433,10 @@ def table(runs, fits, path, theta, skipped=None):
               "same slope (Fig. 3a); mu* ~ tan(theta) (eq. 3); mu* = phi + b I_D per mixture, with "
               "b decreasing for large Dr and Sr (Fig. 3b, eq. 7).", "",
               "Ratios: means over the central bins of I_D(y) and I(y) divided by the "
-              "quasi-monodisperse I at the same pressure (lib.rheology.collapse); beta: the "
+              "quasi-monodisperse I at the same pressure (lib.physics.rheology.collapse); beta: the "
               "length d_s D^beta whose inertial number collapses best (1: I_D, 0: d_s), fitted "
               "over the D range given; mu* - mono law: <mu*> minus phi + b <I_D> of the "
-              "quasi-monodisperse steady fit (lib.friction.offset) - at a fixed slope a "
+              "quasi-monodisperse steady fit (lib.physics.friction.offset) - at a fixed slope a "
               "mixture whose <I_D> is low by dI sits b dI above the law."]
     with open(path, "w") as f:
         f.write("\n".join(lines) + "\n")

@@ -22,7 +22,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from lib import inputs, rheology, summary  # noqa: E402
+from lib.run import inputs, summary  # noqa: E402
+from lib.physics import rheology  # noqa: E402
 
 
 def plot_profiles(run, path):
@@ -82,7 +83,7 @@ def plot_profiles(run, path):
 
 
 def shaded_window(run):
-    """(t_from, t_to) of the averaging window (lib.summary.averaging_window) where the time
+    """(t_from, t_to) of the averaging window (lib.run.summary.averaging_window) where the time
     series has samples, or None: a run that failed before its window began has none."""
     t = run.timeseries["t"]
     if not len(t):

@@ -18,7 +18,9 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 import numpy as np  # noqa: E402
 
 from analysis.friction_law import mixture  # noqa: E402
-from lib import aggregate, inputs, stats, summary  # noqa: E402
+from lib.study import aggregate, catalogue  # noqa: E402
+from lib.run import inputs, summary  # noqa: E402
+from lib.physics import stats  # noqa: E402
 
 
 def ramp_value_at(theta, v, v_err, theta_s):
@@ -26,7 +28,7 @@ def ramp_value_at(theta, v, v_err, theta_s):
 
     A straight line in theta through the windows (they span +-dtheta, across which v changes)
     is evaluated at theta_s; its error is the least-squares one from the scatter about the
-    line, widened for the correlation of successive windows (lib.stats.serial_factor of the
+    line, widened for the correlation of successive windows (lib.physics.stats.serial_factor of the
     residuals in window order). One window: its own value and error.
     """
     if len(v) == 1:
@@ -59,7 +61,7 @@ def compare(ramp_path, steady_paths, dtheta=0.5, bad=None):
                 bad.append(path)
             continue
         a = run.attrs
-        if mixture(a) != mixture(ra) or aggregate.why_unusable(a, run.profiles is not None):
+        if mixture(a) != mixture(ra) or catalogue.why_unusable(a, run.profiles is not None):
             continue
         if not lo - dtheta <= a["theta"] <= hi + dtheta:
             continue

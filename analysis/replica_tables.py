@@ -1,6 +1,6 @@
 """The replica blocks of docs/benchmark.md: seed-to-seed scatter of the committed replicas
 against their stated errors, per replica its window and widening, the error model
-(lib.errors) fitted to them and tested out of sample. Each function takes [(path, Run)]
+(lib.physics.errors) fitted to them and tested out of sample. Each function takes [(path, Run)]
 (analysis/study_docs.load) and returns markdown."""
 import math
 import os
@@ -11,8 +11,10 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 import numpy as np  # noqa: E402
 
 from analysis.markdown import pm  # noqa: E402
-from lib import errors, params, replicas, stats, summary  # noqa: E402
-from lib import scene as scene_lib  # noqa: E402
+from lib.physics import errors, params, stats  # noqa: E402
+from lib.study import replicas  # noqa: E402
+from lib.run import summary  # noqa: E402
+from lib.physics import scene as scene_lib  # noqa: E402
 
 __all__ = ["replica_table", "replica_scenes", "error_model_table", "crossval_table",
            "replica_diagnostics"]
@@ -21,7 +23,7 @@ __all__ = ["replica_table", "replica_scenes", "error_model_table", "crossval_tab
 def replica_table(runs):
     """Markdown: scene x quantity -> replicas, mean, scatter, mean stated error, their ratio with
     its 95 % range and chi2/dof against its expected range; stated errors before (the
-    correlation-widened block errors) and after the error model (lib.errors)."""
+    correlation-widened block errors) and after the error model (lib.physics.errors)."""
     groups = replicas.group((r.attrs, r) for _, r in runs)
     lines = ["| scene | quantity | R | mean | scatter | stated error before | ratio before (95 %) "
              "| χ²/dof before (expected 95 %) | stated error after | ratio after |",
@@ -69,7 +71,7 @@ def _blocking_growth(run, s, counts=(20, 4)):
 
 def replica_scenes(runs):
     """{quantity: [(values, stated errors before the error model), ...]}, one pair per scene
-    with at least two replicas: what lib.replicas.calibrate takes."""
+    with at least two replicas: what lib.study.replicas.calibrate takes."""
     out = {q: [] for q in replicas.QUANTITIES}
     for members in replicas.group((r.attrs, r) for _, r in runs).values():
         if len(members) < 2:
@@ -82,11 +84,11 @@ def replica_scenes(runs):
 
 def error_model_table(runs):
     """Markdown: per quantity, the pooled chi2/dof of the replicas against their stated errors,
-    its 95 % upper bound, the floor the replicas call for and the one in force (lib.errors)."""
+    its 95 % upper bound, the floor the replicas call for and the one in force (lib.physics.errors)."""
     scenes = replica_scenes(runs)
     wanted = replicas.calibrate(scenes)
     lines = ["| quantity | scenes | pooled χ²/dof | 95 % upper bound | floor from the replicas "
-             "| floor in force (lib/errors.py) |", "|---|---|---|---|---|---|"]
+             "| floor in force (lib/physics/errors.py) |", "|---|---|---|---|---|---|"]
     for q, sc in scenes.items():
         st = [replicas.scatter(x, e) for x, e in sc]
         st = [x for x in st if x.dof > 0 and math.isfinite(x.chi2)]
@@ -101,7 +103,7 @@ def error_model_table(runs):
 
 def crossval_table(runs):
     """Markdown: the error model tested out of sample. For each scene with replicas, the
-    floors are calibrated on the other scenes only (lib.replicas.calibrate) and applied to this
+    floors are calibrated on the other scenes only (lib.study.replicas.calibrate) and applied to this
     one; its replica scatter over the mean stated error is given before any floor, with the
     floor in force (calibrated on every scene, in sample) and with the left-out floor."""
     scenes = {}
@@ -134,7 +136,7 @@ def crossval_table(runs):
 def replica_diagnostics(runs):
     """Markdown: per replica of each scene, its averaging window, the correlation widening,
     the blocking growth of <v_x>'s error, its basal slip and its bed's roughness (mean height
-    of a unit disk resting in the bed's gaps, lib.scene.bed_dips); then, across the replicas,
+    of a unit disk resting in the bed's gaps, lib.physics.scene.bed_dips); then, across the replicas,
     how <v_x> and <I_D> go with the bed and the slip (Pearson r)."""
     groups = replicas.group((r.attrs, r) for _, r in runs)
     lines = ["| scene | seed | window (t0) | tau_vx (t0) | widening | blocking growth "

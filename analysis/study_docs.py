@@ -30,8 +30,10 @@ from analysis import friction_law, locality_tables, method_tables, paper_figures
 from analysis.markdown import fill, hand_numbers, pm  # noqa: E402
 import numpy as np  # noqa: E402
 
-from lib import (aggregate, batch, claims, csvtable, errors, frictionmethods, h5schema, params,  # noqa: E402
-                 replicas, results, rheology, summary)
+from lib.physics import claims, errors, params, rheology  # noqa: E402
+from lib.run import h5schema, runfiles, summary  # noqa: E402
+from lib.study import aggregate, catalogue, cost, csvtable, frictionmethods, replicas, results  # noqa: E402
+from lib.campaigns import batch  # noqa: E402
 
 STUDY = os.path.join(ROOT, "docs", "study.md")
 BENCHMARK = os.path.join(ROOT, "docs", "benchmark.md")
@@ -64,17 +66,17 @@ def load(dirs):
 
 
 def _start(a):
-    """How a run started: its deposit, 'continued' (lib.aggregate.is_continuation), or the
+    """How a run started: its deposit, 'continued' (lib.study.catalogue.is_continuation), or the
     steady state of another slope it was started from (a friction-law run; 'continued, from
-    17°' for one continued at its slope, lib.frictionmethods.continuation; 'extended' for a
-    point averaged longer, lib.aggregate.is_extension)."""
+    17°' for one continued at its slope, lib.study.frictionmethods.continuation; 'extended' for a
+    point averaged longer, lib.study.catalogue.is_extension)."""
     if a.get("init"):
-        if aggregate.is_extension(a):
+        if catalogue.is_extension(a):
             return "extended"
-        if aggregate.is_continuation(a):
+        if catalogue.is_continuation(a):
             return "continued"
-        if aggregate.continues_at_its_slope(a):      # a law run continued (frictionmethods)
-            return f"continued, from {aggregate.deposit_theta(a):g}°"
+        if catalogue.continues_at_its_slope(a):      # a law run continued (frictionmethods)
+            return f"continued, from {runfiles.deposit_theta(a):g}°"
         th = float(a.get("init_theta", math.nan))
         return f"from {th:g}°" if math.isfinite(th) else "from a steady state"
     return "graded" if a.get("graded") else ("layered" if a.get("layered") else "random")
@@ -84,8 +86,8 @@ def mixtures_table(runs, fits):
     """Markdown: per mixture of the paper at THETA (and the quasi-monodisperse layer), the
     campaign's run (lowest seed): state, flow summary, fit and cost; missing ones say so."""
     ranked = {}
-    for path, run in runs:          # the mixture's profile run: lib.aggregate.profile_rank
-        rank = aggregate.profile_rank(run.attrs, THETA, run.profiles is not None)
+    for path, run in runs:          # the mixture's profile run: lib.study.catalogue.profile_rank
+        rank = catalogue.profile_rank(run.attrs, THETA, run.profiles is not None)
         if rank is not None:
             ranked.setdefault(friction_law.mixture(run.attrs), []).append((rank, path, run))
     by_key = {k: min(c, key=lambda x: (x[0], x[1]))[2] for k, c in ranked.items()}
@@ -103,8 +105,8 @@ def mixtures_table(runs, fits):
             continue
         a, s = run.attrs, summary.of(run)
         fit = fit_of.get(key)
-        cost = a["wall_time"] / 60
-        total += cost
+        minutes = a["wall_time"] / 60
+        total += minutes
         ts = a.get("t_steady", math.nan)
         slope = "" if abs(a["theta"] - THETA) < 1e-6 else f", at {a['theta']:g}°"
         lines.append(
@@ -116,7 +118,7 @@ def mixtures_table(runs, fits):
             f"{pm(s['vx_surface'], s['vx_surface_err'])} | {pm(s['vx_slip'], s['vx_slip_err'])} | "
             f"{pm(s['y_large'], s['y_large_err'])} | "
             f"{pm(fit['phi'], fit['phi_err']) if fit else '–'} | "
-            f"{pm(fit['b'], fit['b_err']) if fit else '–'} | {cost:.0f} |")
+            f"{pm(fit['b'], fit['b_err']) if fit else '–'} | {minutes:.0f} |")
     have = sum(1 for k in keys[1:] if k in by_key)
     lines += ["", f"{have} of the paper's 15 mixtures and "
               f"{'the' if (1.0, 0.0) in by_key else 'no'} quasi-monodisperse layer at θ = "
@@ -130,12 +132,12 @@ def _steady_mixture_from_deposit(run):
     ``init=`` continuation): what the starts and the halves checks compare."""
     a = run.attrs
     return (a["Sr"] > 0 and not a.get("init") and abs(a["theta"] - THETA) < 1e-6
-            and not aggregate.why_unusable(a, run.profiles is not None))
+            and not catalogue.why_unusable(a, run.profiles is not None))
 
 
 def two_starts(runs):
     """{(mixture key, other start): (z of <I_D>, of central D, of y_large)}: every steady run
-    at THETA from another deposit than the campaign's (lib.aggregate.is_own_start)
+    at THETA from another deposit than the campaign's (lib.study.catalogue.is_own_start)
     against the campaign's run of the same mixture and seed, in combined honest errors."""
     own, other = {}, []
     for _, run in runs:
@@ -143,7 +145,7 @@ def two_starts(runs):
         if not _steady_mixture_from_deposit(run):
             continue
         key = (friction_law.mixture(a), int(a["seed"]))
-        if not aggregate.is_own_start(a):
+        if not catalogue.is_own_start(a):
             other.append((key, _start(a), run))
         else:
             own[key] = run
@@ -210,7 +212,7 @@ def claims_table(by_key, fits=None, all_runs=None):
     if mono is not None:
         col = {}
         for k in paper_figures.comparable(list(bi), bi, mono.attrs["theta"]):
-            r = bi[k]                       # ratio errors through the error model (lib.errors)
+            r = bi[k]                       # ratio errors through the error model (lib.physics.errors)
             c = rheology.collapse(r.profiles, k[0], mono.profiles)
             col[k] = dataclasses.replace(
                 c, I_D_ratio_err=errors.honest_ratio_error(c.I_D_ratio, c.I_D_ratio_err, "I_D", "I"),
@@ -269,12 +271,12 @@ HALVES = ("I_D", "y_large", "vx_mean")
 
 def halves_table(runs):
     """Markdown: are a single run's errors honest with few large grains? Each steady mixture
-    run at THETA (every seed) cut into the two halves of its averaging window (lib.benchmark.sub_window,
+    run at THETA (every seed) cut into the two halves of its averaging window (lib.study.benchmark.sub_window,
     as benchmarks/averaging.py does), the halves' difference in their combined stated errors
     (the within-run errors, before the seed-to-seed floor): z ~ N(0, 1) if the errors hold.
     Pooled chi2/dof per group: D_r >= 6 (the paper's new ground: 6 to 31 large grains) and
     the others."""
-    from lib import benchmark
+    from lib.study import benchmark
     lines = ["| mixture | large grains | window (t0) | " + " | ".join(
         f"z({q})" for q in HALVES) + " |", "|" + "---|" * (3 + len(HALVES))]
     pooled = {}
@@ -313,9 +315,9 @@ POINT_QUANTITIES = ("I_D", "mu_star")
 
 
 def extensions_table(runs):
-    """Markdown: each law point and its extension (lib.aggregate.is_extension: the same flow
+    """Markdown: each law point and its extension (lib.study.catalogue.is_extension: the same flow
     averaged longer, a window after the point's), their ⟨I_𝒟⟩ and ⟨μ*⟩ with the errors the
-    fit takes (lib.summary.of) and their difference in those combined errors: z ~ N(0, 1) if
+    fit takes (lib.run.summary.of) and their difference in those combined errors: z ~ N(0, 1) if
     the error bars hold from one window of a flow to the next; pooled Σz²/n with its 95 %
     upper bound."""
     by_name = {os.path.basename(p): run for p, run in runs}
@@ -325,9 +327,9 @@ def extensions_table(runs):
     for path, run in runs:
         a = run.attrs
         point = by_name.get(os.path.basename(str(a.get("init", ""))))
-        if not aggregate.is_extension(a) or point is None:
+        if not catalogue.is_extension(a) or point is None:
             continue
-        if aggregate.why_unusable(a, run.profiles is not None) or aggregate.why_unusable(
+        if catalogue.why_unusable(a, run.profiles is not None) or catalogue.why_unusable(
                 point.attrs, point.profiles is not None):
             lines.append(f"| {params.mixture_name(a['Dr'], a['Sr'])} | {a['theta']:g} | – | "
                          f"extension {a['steady']} | – | – | – |")
@@ -362,11 +364,11 @@ def extensions_table(runs):
 def relaxation_table(runs):
     """Markdown: does a law run's average hold the end of its relaxation? Every steady law run
     that the detector started from a steady neighbour (up from a gentler slope,
-    lib.aggregate.is_run_up, or down from a steeper one, is_run_below; not extensions, which
+    lib.study.catalogue.is_run_up, or down from a steeper one, is_run_below; not extensions, which
     average whole), its first averaging block's <I_D> against the mean of its other blocks
-    (lib.rheology.block_points), and what that block moves the point's mean by (the first
+    (lib.physics.rheology.block_points), and what that block moves the point's mean by (the first
     block's share, 1 / nBlocks, of that difference), pooled over the runs as mean ± standard
-    error, beside the points' median relative error (lib.summary.of, what the fit takes).
+    error, beside the points' median relative error (lib.run.summary.of, what the fit takes).
     A run written before ``init_theta`` was recorded takes the slope of its start result."""
     by_name = {os.path.basename(p): r for p, r in runs}
     groups = {"up from a gentler slope": [], "down from a steeper slope": []}
@@ -375,11 +377,11 @@ def relaxation_table(runs):
         start = by_name.get(os.path.basename(str(a.get("init", ""))))
         if "init_theta" not in a and start is not None:
             a = dict(a, init_theta=start.attrs["theta"])
-        if (aggregate.why_unusable(a, run.profiles is not None) or aggregate.is_extension(a)
+        if (catalogue.why_unusable(a, run.profiles is not None) or catalogue.is_extension(a)
                 or not int(a.get("detectSteady", 1))):
             continue
-        group = ("up from a gentler slope" if aggregate.is_run_up(a) else
-                 "down from a steeper slope" if aggregate.is_run_below(a) else None)
+        group = ("up from a gentler slope" if catalogue.is_run_up(a) else
+                 "down from a steeper slope" if catalogue.is_run_below(a) else None)
         per = rheology.block_points(run.profiles, a["Dr"]) if group else None
         if per is None or len(per["I_D"]) < 4:
             continue
@@ -409,12 +411,12 @@ UNSTEADY_WINDOW = 200.0     #: t0, the windows of unsteady_table (the detector's
 def unsteady_table(runs):
     """Markdown: each complete run that is not steady by its cap (a profile run, its
     continuation, a friction-law run, a run in a longer cell), with the mean velocity and the
-    large grains' height (lib.h5schema.TIMESERIES vx_mean, y_large) over successive windows
+    large grains' height (lib.run.h5schema.TIMESERIES vx_mean, y_large) over successive windows
     of UNSTEADY_WINDOW t0: what the detector saw; and what its continuation at its slope
-    (``init=`` it, lib.aggregate.continues_at_its_slope) found: its state, steady from / end
+    (``init=`` it, lib.study.catalogue.continues_at_its_slope) found: its state, steady from / end
     (t0) and ⟨I_𝒟⟩, or '–' if it has none."""
     continued = {os.path.basename(str(run.attrs["init"])): run for _, run in runs
-                 if aggregate.continues_at_its_slope(run.attrs)}
+                 if catalogue.continues_at_its_slope(run.attrs)}
     lines = []
     for path, run in runs:
         a, ts = run.attrs, run.timeseries
@@ -449,7 +451,7 @@ def cell_table(cell_runs, steady):
     """Markdown: each run in a longer cell (``cell_runs`` [(path, Run)], campaigns/cell.table)
     beside its mixture's profile run of the paper's cell (``steady`` {mixture key: Run},
     paper_figures.steady_runs): large grains, state, the layers of claims (i) and (ii)
-    (lib.claims.layers) and the flow summary; the last column is the longer cell's difference
+    (lib.physics.claims.layers) and the flow summary; the last column is the longer cell's difference
     from the paper's in combined honest σ (⟨I_𝒟⟩, central 𝒟, large grains' y)."""
     if not cell_runs:
         return "No run in a longer cell yet."
@@ -462,7 +464,7 @@ def cell_table(cell_runs, steady):
         ref = steady.get(key)
         for r in ([ref] if ref is not None else []) + [run]:
             a, s = r.attrs, summary.of(r)
-            usable = not aggregate.why_unusable(a, r.profiles is not None)
+            usable = not catalogue.why_unusable(a, r.profiles is not None)
             lay = claims.layers(r.profiles, key[0]) if r.profiles is not None else None
             ts = a.get("t_steady", math.nan)
             z = "–"
@@ -500,12 +502,12 @@ def cost_table(runs, ramps):
     for a in (run.attrs for _, run in runs):
         if a["L"] != PAPER_L:
             part = f"cell length: the mixtures with fewest large grains in L = {a['L']:g}"
-        elif aggregate.is_extension(a) or aggregate.is_run_below(a):
+        elif catalogue.is_extension(a) or catalogue.is_run_below(a):
             part = ("friction laws: to the targets, runs below the start and extensions "
                     "(campaigns/friction --to-targets)")
-        elif a.get("init") and not aggregate.is_continuation(a):
+        elif a.get("init") and not catalogue.is_continuation(a):
             part = "friction laws: method c steady runs from a 17° state"
-        elif not a.get("init") and not aggregate.is_own_start(a):
+        elif not a.get("init") and not catalogue.is_own_start(a):
             part = "claim (ix): other starts of a mixture (campaigns/starts.table)"
         elif a.get("init") or a["seed"] == lowest[(friction_law.mixture(a), a["theta"])]:
             part = "profiles: each scene's campaign run"
@@ -514,7 +516,7 @@ def cost_table(runs, ramps):
         parts.setdefault(part, []).append(float(a.get("wall_time", math.nan)))
         if np.isfinite(float(a.get("t_reached", math.nan))):   # machine-independent work
             work.setdefault(part, []).append(
-                batch.job_cost(params.defaults(dict(a, tEnd=a["t_reached"])))[2])
+                cost.job_cost(params.defaults(dict(a, tEnd=a["t_reached"])))[2])
     if not parts:
         return "No results yet."
     lines = ["| part | results | core-hours |", "|---|---|---|"]
@@ -530,32 +532,32 @@ def cost_table(runs, ramps):
         lines += ["", f"The paper itself (the parts {names}: "
                       f"{sum(len(parts[p]) for p in paper)} results) cost {wall:.2f} core-hours of "
                       f"wall time, {done:.2f} core-hours of work (each run's particle-steps at the "
-                      f"unloaded rate, as `lib.batch.job_cost` counts them to the time it reached): "
+                      f"unloaded rate, as `lib.study.cost.job_cost` counts them to the time it reached): "
                       f"{done / PAPER_TARGET_CORE_HOURS:.1f} times the budget of "
                       f"{PAPER_TARGET_CORE_HOURS:g} core-hours."]
     # how far the cost model of --until and campaigns/estimate is from these jobs' wall time
-    ratio = [float(run.attrs["wall_time"]) / batch.job_cost(params.defaults(run.attrs))[2]
+    ratio = [float(run.attrs["wall_time"]) / cost.job_cost(params.defaults(run.attrs))[2]
              for _, run in runs if np.isfinite(float(run.attrs.get("wall_time", math.nan)))]
     if ratio:
         q1, q2, q3 = np.percentile(ratio, [25, 50, 75])
-        lines += ["", f"Against the cost model (`lib.batch.job_cost`: the tEnd cap at the unloaded "
-                      f"{batch.RATE / 1e6:.1f}e6 particle-steps per second of `lib.batch.RATE`, "
+        lines += ["", f"Against the cost model (`lib.study.cost.job_cost`: the tEnd cap at the unloaded "
+                      f"{cost.RATE / 1e6:.1f}e6 particle-steps per second of `lib.study.cost.RATE`, "
                       f"which `--until` uses; `campaigns/estimate` and the SLURM time limits use "
                       f"the median the committed runs reached, "
-                      f"{batch.calibrated_rate() / 1e6:.2f}e6, `lib.batch.calibrated_rate`), "
+                      f"{cost.calibrated_rate() / 1e6:.2f}e6, `lib.study.cost.calibrated_rate`), "
                       f"the {len(ratio)} chute "
                       f"runs took {q2:.2f} times their estimate (median; quartiles {q1:.2f}–"
                       f"{q3:.2f}): most stop before the cap, but the machine ran slower than "
                       f"unloaded. For three jobs in four to end before an `--until` deadline "
                       f"on a machine as loaded, give the drivers `--rate "
-                      f"{batch.RATE / q3 / 1e6:.1f}e6`."]
+                      f"{cost.RATE / q3 / 1e6:.1f}e6`."]
     return "\n".join(lines)
 
 
 def estimate_block(table=PAPER_TABLE):
     """Markdown: what campaigns/estimate says of the paper's campaign from scratch (its rows
     with their laws, then with the slow ramps too) on 2 cores and on the cores that reach its
-    critical path, at the rate the committed runs reached (lib.batch.calibrated_rate), and
+    critical path, at the rate the committed runs reached (lib.study.cost.calibrated_rate), and
     which chain the critical path is: the numbers follow the table and the results instead of
     being copied."""
     def estimate(*args):
@@ -581,7 +583,7 @@ def targets_left(folder, table=PAPER_TABLE):
     sources = [(p, h5schema.read_attrs(p)) for p in friction_law.table_sources(table, folder)
                if results.complete(p)]
     plan = friction_law.target_plan(sources, results.finished(folder), batch.result_name)
-    return {key: [batch.job_cost(batch.job_params(batch.table_row(j.params)))[2] for j in jobs
+    return {key: [cost.job_cost(batch.job_params(batch.table_row(j.params)))[2] for j in jobs
                   if not os.path.exists(os.path.join(folder, j.out))]
             for key, jobs in plan.items()}
 
@@ -642,7 +644,7 @@ def blocks(dirs, cell=CELL_RESULTS, heights=HEIGHTS_RESULTS, figure_data=None):
 def generated_tables_stale(new_dir, committed_dir):
     """The generated tables of ``committed_dir`` that differ from those just made in
     ``new_dir`` (paths relative to the checkout). CSVs are compared cell by cell at the
-    precision they are written at (lib.csvtable: the last digits of a fit differ between
+    precision they are written at (lib.study.csvtable: the last digits of a fit differ between
     machines); the markdown table as text."""
     stale = []
     for name in ("friction_law.csv", "friction_methods.csv", "paper_table.md"):

@@ -5,7 +5,7 @@
 
 LONG.h5 is a run at the settings under test with a long averaging window and many blocks
 (nBlocks); every disjoint sub-window of ``count`` consecutive blocks is treated as a run that
-averaged only that long (lib.benchmark.sub_window) and compared with REF.h5. For each length
+averaged only that long (lib.study.benchmark.sub_window) and compared with REF.h5. For each length
 the table gives the root-mean-square deviation of <v_x> and <I_D> over the sub-windows (the
 error a run of that length actually makes, bias and noise together) next to the mean noise
 the sub-windows state of themselves (block errors): if the two agree, the error bars of a
@@ -21,8 +21,9 @@ sys.path.insert(0, ROOT)
 
 import numpy as np  # noqa: E402
 
-from lib import benchmark, h5schema  # noqa: E402
-from lib.stats import block_error  # noqa: E402
+from lib.study import benchmark  # noqa: E402
+from lib.run import h5schema  # noqa: E402
+from lib.physics.stats import block_error  # noqa: E402
 
 
 def table(long_run, ref, counts):

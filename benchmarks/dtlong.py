@@ -5,9 +5,9 @@
 
 For each run: the mean of the time series of <v_x> after ``--skip`` t0 (the relaxation from
 the common start state to the run's own settings), its standard error (block error of
-``--block`` t0 blocks times lib.stats.error_factor for the correlation between blocks), every
+``--block`` t0 blocks times lib.physics.stats.error_factor for the correlation between blocks), every
 block's mean, and the profile averages <I_D>, <mu*> of the run's own averaging window
-(lib.aggregate.summarise, errors widened). The first run is the reference: the others get their
+(lib.study.aggregate.summarise, errors widened). The first run is the reference: the others get their
 deviation from it and its z = deviation / combined error. A deviation beyond 2 combined errors
 over records many correlation times long is a bias of the setting, not noise.
 """
@@ -21,12 +21,14 @@ sys.path.insert(0, ROOT)
 
 import numpy as np  # noqa: E402
 
-from lib import aggregate, benchmark, h5schema, stats  # noqa: E402
+from lib.study import aggregate, benchmark  # noqa: E402
+from lib.run import h5schema  # noqa: E402
+from lib.physics import stats  # noqa: E402
 
 
 def record_mean(t, x, skip, block):
     """(mean, error, tau, block means) of ``x`` over t >= skip; ``block`` sets the block length
-    (t0); the error is the block error times the correlation factor (lib.stats.error_factor)."""
+    (t0); the error is the block error times the correlation factor (lib.physics.stats.error_factor)."""
     t, x = np.asarray(t, float), np.asarray(x, float)
     keep = (t >= skip) & np.isfinite(x)
     t, x = t[keep], x[keep]

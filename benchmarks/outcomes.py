@@ -14,7 +14,8 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from lib import batch, h5schema  # noqa: E402
+from lib.campaigns import batch  # noqa: E402
+from lib.run import h5schema  # noqa: E402
 
 
 def outcome(directory, name):

@@ -4,7 +4,7 @@
     benchmarks/report.py --scene mono:REF.h5:DIR [--scene bi:REF.h5:DIR ...] --out DIR
 
 For each scene every complete result in DIR (``*.h5``, not the reference) is compared with the
-scene's reference by lib.benchmark.compare: relative deviations of <v_x>, nu_bulk, <I_D>, <mu*>
+scene's reference by lib.study.benchmark.compare: relative deviations of <v_x>, nu_bulk, <I_D>, <mu*>
 with their noise, and L2 distances of v_x(y) and D(y). Cost is wall seconds per simulated t0
 (the runs of one sweep all simulate the same scene) and particle-steps per second; the machine
 is shared, so read wall times as ratios within one sweep. Writes OUT/benchmark.csv,
@@ -23,7 +23,8 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from lib import benchmark, h5schema  # noqa: E402
+from lib.study import benchmark  # noqa: E402
+from lib.run import h5schema  # noqa: E402
 
 PARAMS = ("kn", "dtFrac", "verletDist", "sampleEvery", "tAvg", "L")
 TARGET = 0.02

@@ -4,7 +4,7 @@
 
 Builds the chute scene (from ``init`` if given, else the random deposit), runs 2 t0, then times,
 over 40 samples 0.2 t0 apart: reading YADE's state (yade_scripts/state.py), the slab sums
-(lib.profiles.frame_sums), the consistent coarse-graining's fine-slab sums (lib.cg.frame_sums),
+(lib.physics.profiles.frame_sums), the consistent coarse-graining's fine-slab sums (lib.physics.cg.frame_sums),
 and the 0.2 t0 of simulation between samples. Prints milliseconds per sample and the share of
 the run each part takes at sampleEvery = 0.2 and 0.5 t0.
 """
@@ -18,7 +18,8 @@ sys.path.insert(0, ROOT)
 import numpy as np  # noqa: E402
 from yade import O  # noqa: E402
 
-from lib import cg, contact, params, profiles, runfiles, scene  # noqa: E402
+from lib.physics import cg, contact, params, profiles, scene  # noqa: E402
+from lib.run import runfiles  # noqa: E402
 from yade_scripts import build, state  # noqa: E402
 
 N_SAMPLES, GAP = 40, 0.2

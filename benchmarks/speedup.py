@@ -22,7 +22,7 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from lib import h5schema  # noqa: E402
+from lib.run import h5schema  # noqa: E402
 
 
 def wall_per_t0(path):

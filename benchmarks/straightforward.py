@@ -9,7 +9,7 @@ dt = t_c/50 (t_c the small-small contact time), the collider's default verletDis
 smallest radius), a PyRunner every 100 steps that copies the whole scene with Python loops,
 no steady-state detection: a fixed, generous run length with averaging over its last tAvg.
 The scene is built by the same lib functions, so both scripts simulate the same grains; the
-samples are reduced with lib.profiles at the end and written with lib.h5schema, so that
+samples are reduced with lib.physics.profiles at the end and written with lib.run.h5schema, so that
 benchmarks compare like with like.
 """
 import os
@@ -22,9 +22,10 @@ sys.path.insert(0, ROOT)
 import numpy as np  # noqa: E402
 from yade import O, PyRunner  # noqa: E402
 
-from lib import contact, h5schema, monitor, params, scene  # noqa: E402
-from lib.steady import steadiness  # noqa: E402
-from lib.profiles import ProfileAccumulator  # noqa: E402
+from lib.physics import contact, params, scene  # noqa: E402
+from lib.run import h5schema, monitor  # noqa: E402
+from lib.physics.steady import steadiness  # noqa: E402
+from lib.physics.profiles import ProfileAccumulator  # noqa: E402
 from yade_scripts import build, state  # noqa: E402
 
 DEFAULTS = dict(theta=20.0, Sr=0.0, Dr=1.0, H=30.0, tEnd=1500.0, tAvg=500.0, seed=1,

@@ -7,8 +7,10 @@ import subprocess
 import numpy as np
 import pytest
 
-from lib import h5schema, params
-from lib.profiles import Profiles
+from lib.run import h5schema
+from lib.physics import params
+from lib.physics.profiles import Profiles
+from lib.study import catalogue
 from tests.conftest import ROOT
 
 PHI, B = 0.26, 0.6
@@ -116,7 +118,7 @@ def test_paper_figures_and_table(tmp_path):
 
 @pytest.mark.parametrize("beta", [0.0, 1.0, 1.5])
 def test_collapse_finds_the_length_that_makes_the_inertial_number_flat(beta):
-    from lib import rheology
+    from lib.physics import rheology
     mono, i_true = bagnold_run(17)
     mono_short, _ = bagnold_run(17, h=28.0)            # compared at equal P, not equal y
     mix, _ = bagnold_run(17, sr=0.5, dr=4.0, beta=beta, seed=1)
@@ -141,7 +143,7 @@ def test_collapse_finds_the_length_that_makes_the_inertial_number_flat(beta):
 
 
 def test_offset_from_a_friction_law_carries_the_fit_covariance():
-    from lib import friction
+    from lib.physics import friction
     rng = np.random.default_rng(2)
     x = np.linspace(0.03, 0.14, 6)
     fit = friction.fit_friction_law(x, PHI + B * x + 0.002 * rng.normal(size=6),
@@ -156,7 +158,7 @@ def test_offset_from_a_friction_law_carries_the_fit_covariance():
 
 def test_ramp_vs_steady_flags_a_lagging_ramp(tmp_path):
     from analysis import ramp_vs_steady
-    from lib import rheology
+    from lib.physics import rheology
     steady = []
     for theta in (17, 21):
         run, _ = bagnold_run(theta)
@@ -240,58 +242,60 @@ def test_compare_runs_gives_z_against_the_first_run(tmp_path):
 
 
 def test_profile_rank_picks_the_campaign_run_of_a_mixture():
-    from lib import aggregate
+    from lib.study import aggregate
     base = dict(Dr=4.0, Sr=0.75, theta=17.0, seed=1, graded=1, layered=0, init="")
-    rank = lambda **kw: aggregate.profile_rank(dict(base, **kw), 17.0)  # noqa: E731
+    rank = lambda **kw: catalogue.profile_rank(dict(base, **kw), 17.0)  # noqa: E731
     assert rank() < rank(seed=2) < rank(graded=0)               # own start before any seed
     assert rank(graded=0, seed=1) > rank(seed=4)
     assert rank(theta=18.0) > rank(graded=0, seed=9)            # the campaign's slope first
     assert rank(init="a.h5") is None and rank(theta=19.0) is None and rank(theta=15.0) is None
     mono = dict(base, Dr=1.0, Sr=0.0, graded=0)
-    assert aggregate.profile_rank(mono, 17.0) < aggregate.profile_rank(dict(mono, graded=1), 17.0)
+    assert catalogue.profile_rank(mono, 17.0) < catalogue.profile_rank(dict(mono, graded=1), 17.0)
 
 
 def test_an_extension_is_a_law_point_of_its_own_never_a_profile_run():
-    """lib.frictionmethods.extension: from a steady result at its slope, averaged whole."""
-    from lib import aggregate
+    """lib.study.frictionmethods.extension: from a steady result at its slope, averaged whole."""
+    from lib.study import aggregate
+    from lib.run import runfiles
     profile = dict(Dr=2.0, Sr=0.25, theta=17.0, seed=1, graded=1, layered=0, init="",
                    status="complete", steady="steady", detectSteady=1)
     ext = dict(profile, graded=0, init="p.h5", init_theta=17.0, deposit_theta=17.0,
                detectSteady=0)
-    assert aggregate.is_extension(ext) and not aggregate.is_continuation(ext)
-    assert aggregate.profile_rank(ext, 17.0) is None and aggregate.profile_rank(profile, 17.0)
-    assert not aggregate.is_extension(dict(ext, detectSteady=1))   # a continuation, detected
-    assert not aggregate.is_extension(profile)
-    assert aggregate.is_extension(dict(ext, theta=19.0, init_theta=19.0))   # of a law run
+    assert catalogue.is_extension(ext) and not catalogue.is_continuation(ext)
+    assert catalogue.profile_rank(ext, 17.0) is None and catalogue.profile_rank(profile, 17.0)
+    assert not catalogue.is_extension(dict(ext, detectSteady=1))   # a continuation, detected
+    assert not catalogue.is_extension(profile)
+    assert catalogue.is_extension(dict(ext, theta=19.0, init_theta=19.0))   # of a law run
     below = dict(ext, theta=16.0, detectSteady=1)               # a run under a law's start
-    assert aggregate.is_run_below(below) and not aggregate.is_run_below(ext)
+    assert catalogue.is_run_below(below) and not catalogue.is_run_below(ext)
     up = dict(below, theta=19.0)                                # a law run above its start
-    assert aggregate.is_run_up(up) and not aggregate.is_run_up(below)
-    assert not aggregate.is_run_up(ext) and not aggregate.is_run_up(profile)
-    assert not aggregate.is_run_below(dict(below, theta=19.0)) and not aggregate.is_run_below(
+    assert catalogue.is_run_up(up) and not catalogue.is_run_up(below)
+    assert not catalogue.is_run_up(ext) and not catalogue.is_run_up(profile)
+    assert not catalogue.is_run_below(dict(below, theta=19.0)) and not catalogue.is_run_below(
         profile)
-    assert aggregate.profile_rank(below, 17.0) is None and not aggregate.is_continuation(below)
+    assert catalogue.profile_rank(below, 17.0) is None and not catalogue.is_continuation(below)
 
 
 def test_a_continuation_at_its_slope_is_a_profile_run_and_wins_over_an_unsteady_one():
     """Dr 3 Sr 1/4: not steady by its cap, continued from its final state at 17 deg."""
-    from lib import aggregate
+    from lib.study import aggregate
+    from lib.run import runfiles
     base = dict(Dr=3.0, Sr=0.25, theta=17.0, seed=1, graded=1, layered=0, init="",
                 status="complete", steady="not steady")
     cont = dict(base, graded=0, init="a.h5", init_theta=17.0, steady="steady")
     law = dict(cont, theta=19.0)
-    assert aggregate.is_continuation(cont) and not aggregate.is_continuation(law)
-    assert not aggregate.is_continuation(dict(cont, init_theta=15.0))
+    assert catalogue.is_continuation(cont) and not catalogue.is_continuation(law)
+    assert not catalogue.is_continuation(dict(cont, init_theta=15.0))
     old = {k: v for k, v in cont.items() if k != "init_theta"}     # written before init_theta
-    assert not aggregate.is_continuation(old) and aggregate.profile_rank(old, 17.0) is None
-    # a law run continued at its slope (lib.frictionmethods.continuation) is a law run
+    assert not catalogue.is_continuation(old) and catalogue.profile_rank(old, 17.0) is None
+    # a law run continued at its slope (lib.study.frictionmethods.continuation) is a law run
     law_cont = dict(law, init_theta=19.0, deposit_theta=17.0)
-    assert aggregate.deposit_theta(law_cont) == 17.0 and not aggregate.is_continuation(law_cont)
-    assert aggregate.continues_at_its_slope(law_cont) and aggregate.continues_at_its_slope(cont)
-    assert not aggregate.continues_at_its_slope(law) and not aggregate.continues_at_its_slope(base)
-    assert aggregate.is_continuation(dict(cont, deposit_theta=17.0))
-    assert aggregate.deposit_theta(base) == 17.0 and aggregate.deposit_theta(cont) == 17.0
-    rank = aggregate.profile_rank
+    assert runfiles.deposit_theta(law_cont) == 17.0 and not catalogue.is_continuation(law_cont)
+    assert catalogue.continues_at_its_slope(law_cont) and catalogue.continues_at_its_slope(cont)
+    assert not catalogue.continues_at_its_slope(law) and not catalogue.continues_at_its_slope(base)
+    assert catalogue.is_continuation(dict(cont, deposit_theta=17.0))
+    assert runfiles.deposit_theta(base) == 17.0 and runfiles.deposit_theta(cont) == 17.0
+    rank = catalogue.profile_rank
     assert rank(law, 17.0) is None and rank(law_cont, 19.0) is None
     assert rank(cont, 17.0) < rank(base, 17.0)                  # usable before unusable
     steady = dict(base, steady="steady")
@@ -301,11 +305,11 @@ def test_a_continuation_at_its_slope_is_a_profile_run_and_wins_over_an_unsteady_
 
 def test_profile_rank_at_another_slope_takes_that_slope_only():
     """paper_figures.py --theta 20: the runs at 20 deg, not the 17 deg campaign's start slopes."""
-    from lib import aggregate
+    from lib.study import aggregate
     a = dict(Dr=4.0, Sr=0.75, theta=20.0, seed=1, graded=1, layered=0, init="")
-    assert aggregate.profile_rank(a, 20.0) is not None
-    assert aggregate.profile_rank(dict(a, theta=17.0), 20.0) is None
-    assert aggregate.profile_rank(dict(a, theta=18.0), 20.0) is None
+    assert catalogue.profile_rank(a, 20.0) is not None
+    assert catalogue.profile_rank(dict(a, theta=17.0), 20.0) is None
+    assert catalogue.profile_rank(dict(a, theta=18.0), 20.0) is None
 
 
 def test_fig2a_draws_the_paper_grid_of_fifteen_mixtures(tmp_path):

@@ -9,7 +9,7 @@ import h5py
 import numpy as np
 import pytest
 
-from lib import h5schema
+from lib.run import h5schema
 from tests.conftest import ROOT
 from tests.test_analysis import bagnold_run
 

@@ -3,7 +3,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from lib import benchmark, rheology
+from lib.study import benchmark
+from lib.physics import rheology
 from tests.test_analysis import bagnold_run
 
 
@@ -51,7 +52,7 @@ def test_a_five_percent_faster_run_is_flagged_as_biased():
 
 
 def test_a_thin_layer_compares_its_profiles_over_the_central_part():
-    # H = 10: 5 <= y <= H - 5 holds no bin; the one rule (lib.rheology.central_part) keeps the
+    # H = 10: 5 <= y <= H - 5 holds no bin; the one rule (lib.physics.rheology.central_part) keeps the
     # central half, the same bins flow_point averages, so the L2 distances exist
     run, _ = bagnold_run(20.0, sr=0.5, dr=3.0, h=10.0)
     ref = scaled(run, 1.0, seed=1)
@@ -74,7 +75,7 @@ def test_runs_on_other_bins_are_refused():
 
 def test_report_writes_table_and_chart(tmp_path):
     import subprocess
-    from lib import h5schema
+    from lib.run import h5schema
     from tests.conftest import ROOT
     run, _ = bagnold_run(20.0, sr=0.5, dr=3.0)
     (tmp_path / "s").mkdir()
@@ -98,7 +99,7 @@ def test_sub_window_of_the_whole_window_is_the_run():
     run = scaled(run, 1.0, seed=3)
     whole = benchmark.sub_window(run, 0, 8)
     np.testing.assert_allclose(whole.profiles.vx, run.profiles.blocks["vx"].mean(axis=0))
-    from lib import stats
+    from lib.physics import stats
     assert whole.profiles.err_factor >= 1.0          # widened for its own window's correlation
     np.testing.assert_allclose(whole.profiles.vx_err,
                                stats.block_error(run.profiles.blocks["vx"]) * whole.profiles.err_factor)
@@ -112,7 +113,7 @@ def test_sub_window_of_the_whole_window_is_the_run():
 def test_speedup_quotes_per_t0_and_whole_run_factors(tmp_path):
     import os
     import subprocess
-    from lib import h5schema
+    from lib.run import h5schema
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     paths = []
     # straightforward 4 s/t0 and default 0.5 s/t0 over 60 t0; a whole default run of 1000 t0

@@ -5,7 +5,8 @@ import subprocess
 
 import pytest
 
-from lib import batch, h5schema
+from lib.campaigns import batch
+from lib.run import h5schema
 from tests.conftest import ROOT
 
 pytestmark = pytest.mark.yade
@@ -37,7 +38,7 @@ def test_smoke_table_then_a_failing_job(tmp_path):
     agg = subprocess.run(["/usr/bin/python3", os.path.join(ROOT, "campaigns", "aggregate"),
                           str(out)], capture_output=True, text=True, cwd=ROOT)
     assert agg.returncode == 0, agg.stderr
-    from lib import aggregate
+    from lib.study import aggregate
     rows = aggregate.read_csv(out / "summary.csv")
     assert sorted(r["name"] + ".h5" for r in rows) == done
     assert all(r["I_D"] > 0 and r["I_D_err"] > 0 for r in rows)
@@ -86,29 +87,29 @@ def test_rows_are_checked_with_the_calibration_before_any_job(tmp_path, text, wo
 
 
 def test_differing_params_sees_changed_defaults():
-    from lib import params
+    from lib.physics import params
     p = params.validate(params.defaults({"detectSteady": 1, "tEnd": 1000}))
     old = dict(p, steadyWindow=50.0, out="x.h5", resume=1)
-    assert batch.differing_params(old, p) == {"steadyWindow": (50.0, p["steadyWindow"])}
+    assert params.differing_params(old, p) == {"steadyWindow": (50.0, p["steadyWindow"])}
     legacy = {k: v for k, v in p.items() if k != "timing"}          # made before `timing`
-    assert batch.differing_params(legacy, p) == {}
+    assert params.differing_params(legacy, p) == {}
     fixed = params.validate(params.defaults({"tEnd": 1000, "detectSteady": 0}))        # no detection: its settings
-    assert batch.differing_params(dict(fixed, steadyWindow=50.0, steadyTol=0.02), fixed) == {}
+    assert params.differing_params(dict(fixed, steadyWindow=50.0, steadyTol=0.02), fixed) == {}
 
 
 def test_a_start_state_committed_elsewhere_is_the_same_start():
     """A result records init= absolute: in a fresh clone at /tmp/clone the committed row that
     continues campaigns/results/paper/a.h5 is complete, not 'with other parameters'."""
-    from lib import params
+    from lib.physics import params
     here = "/tmp/clone/campaigns/results/paper/a.h5"
     p = params.validate(params.defaults({"init": here, "tEnd": 1000}))
     made = dict(p, init="/work/main/campaigns/results/paper/a.h5")
-    assert batch.differing_params(made, p) == {}
-    assert batch.differing_params(dict(p, init="/work/main/runs/scratch/a.h5"), p) == {
+    assert params.differing_params(made, p) == {}
+    assert params.differing_params(dict(p, init="/work/main/runs/scratch/a.h5"), p) == {
         "init": ("/work/main/runs/scratch/a.h5", here)}          # another folder: another start
-    assert batch.differing_params(dict(p, init=""), p) == {"init": ("", here)}
-    assert batch.same_result_path("a/b/c.h5", "x/b/c.h5") and batch.same_result_path("", "")
-    assert not batch.same_result_path("a/b/c.h5", "") and not batch.same_result_path("b/c.h5", "c.h5")
+    assert params.differing_params(dict(p, init=""), p) == {"init": ("", here)}
+    assert params.same_result_path("a/b/c.h5", "x/b/c.h5") and params.same_result_path("", "")
+    assert not params.same_result_path("a/b/c.h5", "") and not params.same_result_path("b/c.h5", "c.h5")
 
 
 def test_a_description_names_the_result(tmp_path):

@@ -1,9 +1,10 @@
-"""Consistent coarse-graining (lib.cg): the momentum balance holds bin by bin by construction."""
+"""Consistent coarse-graining (lib.physics.cg): the momentum balance holds bin by bin by construction."""
 import numpy as np
 import pytest
 
-from lib import cg, claims, h5schema, params, rheology
-from lib.profiles import ProfileAccumulator
+from lib.physics import cg, claims, params, rheology
+from lib.run import h5schema
+from lib.physics.profiles import ProfileAccumulator
 from tests.test_profiles import snapshot
 
 BED_Y = -0.5
@@ -176,7 +177,7 @@ def test_packs_of_frames_keep_the_averages_and_bound_the_memory():
     assert accs[1].packs_from(2.5) == 3 and accs[1].packs_from(2.6) == 2
     back = ProfileAccumulator.from_state(accs[1].state())
     assert back.pack == 5 and back.counts == [5, 5, 5, 5]
-    from lib.profiles import frames_per_pack
+    from lib.physics.profiles import frames_per_pack
     assert frames_per_pack(0.5, 100, 10) == 2 and frames_per_pack(0.2, 100, 10) == 5
     assert frames_per_pack(3.0, 100, 10) == 1
     assert frames_per_pack(0.1, 2, 10) == 1           # a 2 t0 window keeps one frame a pack

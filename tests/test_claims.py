@@ -1,11 +1,11 @@
-"""lib.claims on Bagnold layers of known segregation and shear: each measure finds what the
+"""lib.physics.claims on Bagnold layers of known segregation and shear: each measure finds what the
 layer was built with, and says no where the claim does not hold."""
 import dataclasses
 
 import numpy as np
 import pytest
 
-from lib import claims
+from lib.physics import claims
 from tests.test_analysis import bagnold_run
 
 
@@ -52,14 +52,14 @@ def test_basal_shear_sees_a_sliding_layer():
 
 
 def test_law_difference_in_combined_errors():
-    from lib import claims
+    from lib.physics import claims
     z = claims.law_difference(dict(phi=0.29, phi_err=0.003, b=0.8, b_err=0.06),
                               dict(phi=0.26, phi_err=0.004, b=1.1, b_err=0.08))
     assert z == pytest.approx((6.0, -3.0))
 
 
 def test_b_trend_recovers_a_plane_and_refuses_too_few_mixtures():
-    from lib import claims
+    from lib.physics import claims
     fits = [dict(Dr=dr, Sr=sr, b=1.2 - 0.05 * dr - 0.4 * sr, b_err=0.05)
             for dr in (2, 4, 8) for sr in (0.25, 0.75)]
     (c_dr, e_dr), (c_sr, e_sr) = claims.b_trend(fits)

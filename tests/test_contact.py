@@ -2,7 +2,7 @@ import math
 
 import pytest
 
-from lib import contact
+from lib.physics import contact
 
 
 def test_undamped_collision_is_elastic_with_half_period():

@@ -1,5 +1,5 @@
 """Generated CSV tables are the same on every machine: written at the precision they carry and
-compared at it (lib.csvtable), so float noise in the last digits of a fit cannot make the
+compared at it (lib.study.csvtable), so float noise in the last digits of a fit cannot make the
 generated-docs check fail."""
 import os
 import shutil
@@ -7,7 +7,7 @@ import shutil
 import numpy as np
 
 from analysis import study_docs
-from lib import csvtable
+from lib.study import csvtable
 
 FIELDS = ("kind", "Dr", "n", "phi", "phi_err")
 

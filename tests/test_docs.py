@@ -19,7 +19,7 @@ def test_reference_is_the_generators_output():
 
 
 def test_reference_picks_up_every_schema_table():
-    # a table added to lib/h5schema.py (say /summary) appears without touching the generator
+    # a table added to lib/run/h5schema.py (say /summary) appears without touching the generator
     fake = types.SimpleNamespace(SCHEMA_VERSION=9, DATASETS={"profiles/y": ("n", "d_s", "bins")},
                                  SUMMARY_DATASETS={"summary/I_D": ("", "1", "<I_D> (eq. 6)")},
                                  FINAL={"final/pos": ("N,2", "d_s", "grain centres")},
@@ -80,10 +80,11 @@ def test_ci_runs_the_readme_test_command():
 
 def test_every_script_compiles():
     for folder in ("lib", "yade_scripts", "analysis", "tools", "tests", "benchmarks"):
-        for name in os.listdir(os.path.join(ROOT, folder)):
-            if name.endswith(".py"):
-                subprocess.run(["/usr/bin/python3", "-m", "py_compile",
-                                os.path.join(ROOT, folder, name)], check=True)
+        for base, _, names in os.walk(os.path.join(ROOT, folder)):
+            for name in names:
+                if name.endswith(".py"):
+                    subprocess.run(["/usr/bin/python3", "-m", "py_compile",
+                                    os.path.join(base, name)], check=True)
     # the extension-less Python executables of campaigns/ too (shell ones are left to sh -n)
     campaigns = os.path.join(ROOT, "campaigns")
     for name in sorted(os.listdir(campaigns)):

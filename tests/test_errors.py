@@ -1,10 +1,10 @@
-"""lib.errors: the floor adds in quadrature, and the precision stop is judged on the honest
+"""lib.physics.errors: the floor adds in quadrature, and the precision stop is judged on the honest
 error but does not wait for what averaging cannot give."""
 import math
 
 import pytest
 
-from lib import errors
+from lib.physics import errors
 
 
 @pytest.fixture

@@ -1,4 +1,4 @@
-"""Frames of a run (lib.frames, /frames of lib.h5schema), the movie and the ParaView files made
+"""Frames of a run (lib.run.frames, /frames of lib.run.h5schema), the movie and the ParaView files made
 from them, without YADE."""
 import os
 import subprocess
@@ -9,9 +9,10 @@ import h5py
 import numpy as np
 import pytest
 
-from lib import h5schema, params, vtkxml
-from lib.frames import FrameRecorder, Frames, mean_heights, periodic_images
-from lib.profiles import Snapshot
+from lib.run import h5schema, vtkxml
+from lib.physics import params
+from lib.run.frames import FrameRecorder, Frames, mean_heights, periodic_images
+from lib.physics.profiles import Snapshot
 from tests.conftest import ROOT
 from tests.test_h5schema import make_run
 
@@ -144,7 +145,7 @@ def run_py(script, *args):
 
 @pytest.fixture(scope="module")
 def results(tmp_path_factory):
-    """(a result with frames, one without) written by lib.h5schema."""
+    """(a result with frames, one without) written by lib.run.h5schema."""
     d = tmp_path_factory.mktemp("frames")
     run = make_run()
     h5schema.write_run(d / "none.h5", run)

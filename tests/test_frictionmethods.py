@@ -1,22 +1,22 @@
-"""The friction-law methods (lib/frictionmethods.py): the jobs each needs, which result belongs
+"""The friction-law methods (lib/study/frictionmethods.py): the jobs each needs, which result belongs
 to which, and the fit of their points."""
 import os
 
 import pytest
 
-from lib import frictionmethods as fm
+from lib.study import frictionmethods as fm
 
 SRC = "campaigns/results/paper/chute-Dr4-Sr0.75-theta17-H30-seed1-graded1.h5"
 ATTRS = dict(Dr=4.0, Sr=0.75, H=30.0, L=50.0, poly=0.2, seed=1, theta=17.0, graded=1)
 
 
 def name(p):
-    """A naming rule like lib.batch.result_name's: the description if given."""
+    """A naming rule like lib.campaigns.batch.result_name's: the description if given."""
     return p.get("description", f"run-theta{p['theta']:g}") + ".h5"
 
 
 def ended(**outcomes):
-    """outcome(file name) of lib.frictionmethods.plan from {stem: outcome}."""
+    """outcome(file name) of lib.study.frictionmethods.plan from {stem: outcome}."""
     return lambda n: outcomes.get(n[:-3].replace("run-theta", "t").replace("-continued", "c"))
 
 
@@ -98,17 +98,17 @@ def test_a_continuation_decides_its_slope(cont, slopes):
 
 
 def test_a_continuation_is_a_valid_named_campaign_row():
-    from lib import batch
+    from lib.campaigns import batch
     run = fm.plan(SRC, ATTRS, batch.result_name, "c")[1]
     cont = fm.continuation(run, "campaigns/results/paper", batch.result_name)
     assert cont.out == run.out[:-3] + "-continued.h5"
-    p = batch.job_params(batch.table_row(cont.params))   # every relation of lib.params holds
+    p = batch.job_params(batch.table_row(cont.params))   # every relation of lib.physics.params holds
     assert p["tEnd"] >= 3 * p["steadyWindow"] + p["tAvg"]
     assert batch.table_row(cont.params)["description"] == cont.out[:-3]
 
 
 def test_the_run_below_is_a_law_run_one_degree_under_the_start():
-    from lib import batch
+    from lib.campaigns import batch
     job = fm.below(SRC, ATTRS, batch.result_name)
     assert job.params == dict(Dr=4.0, Sr=0.75, H=30.0, L=50.0, poly=0.2, seed=1, theta=16.0,
                               init=SRC, **fm.STEADY_STOP)
@@ -139,7 +139,7 @@ def test_an_extension_averages_a_point_factor_minus_one_times_as_long_again(fact
     """1.5 x 600 = 900; 1.85 x 290 = 536.5 rounded up to 550 (the step); 0.1 x 600 and 0.9 x 290
     shorter than the point itself: as long as it, rounded up."""
     import numpy as np
-    from lib import batch
+    from lib.campaigns import batch
     attrs = dict(POINT_ATTRS, seed=np.int64(1), H=np.float64(30.0),     # as h5py gives them
                  t_reached=100.0 + averaged)
     job = fm.extension(POINT, attrs, batch.result_name, factor)
@@ -154,7 +154,7 @@ def test_an_extension_averages_a_point_factor_minus_one_times_as_long_again(fact
 
 
 def test_extensions_of_a_law_that_misses_the_targets_and_of_one_that_meets_them():
-    from lib import batch
+    from lib.campaigns import batch
     points = [(POINT.replace("theta19", f"theta{t}"), dict(POINT_ATTRS, theta=float(t)))
               for t in (17, 19, 21)]
     t = fm.TARGET
@@ -256,7 +256,8 @@ def test_campaigns_friction_plans_from_a_table_and_refuses_a_bad_source(tmp_path
     at 17) as sources, the campaign's method by default, the whole comparison on request; a
     source that is no steady flow is refused before anything runs."""
     import dataclasses
-    from lib import batch, h5schema
+    from lib.campaigns import batch
+    from lib.run import h5schema
     from tests.test_analysis import bagnold_run
     table = tmp_path / "t.table"
     table.write_text("Dr Sr theta graded\n4 0.75 17 1\n2 0.75 18 1\n3 0.5 20 1\n")
@@ -317,7 +318,7 @@ def test_campaigns_friction_continues_a_law_run_still_flowing_at_its_cap(tmp_pat
     detector's span). It ran to its end, so it is not run again; its continuation is planned
     after it and no slope is added."""
     import dataclasses
-    from lib import h5schema
+    from lib.run import h5schema
     from tests.test_analysis import bagnold_run
     run, _ = bagnold_run(17.0, 0.25, 2.0)
     src = tmp_path / "chute-Dr2-Sr0.25-theta17-H30-seed1-graded1.h5"
@@ -341,7 +342,7 @@ def test_campaigns_friction_to_targets_adds_a_slope_below_then_extends_every_poi
     that has ended, the extension of each point (the one below included); nothing for a law
     that meets them. The plan without the option is unchanged, another method refused."""
     import dataclasses
-    from lib import h5schema
+    from lib.run import h5schema
     from tests.test_analysis import bagnold_run
     src = tmp_path / "chute-Dr2-Sr0.25-theta17-H30-seed1-graded1.h5"
 

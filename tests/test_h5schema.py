@@ -4,8 +4,9 @@ import h5py
 import numpy as np
 import pytest
 
-from lib import cg, h5schema, params
-from lib.profiles import ProfileAccumulator
+from lib.physics import cg, params
+from lib.run import h5schema
+from lib.physics.profiles import ProfileAccumulator
 from tests.test_profiles import lattice, snapshot
 
 
@@ -80,7 +81,7 @@ def _datasets(path):
 
 
 def _declared():
-    """{path: (unit, meaning)} over every dataset table lib/h5schema.py declares and docs/reference.md lists
+    """{path: (unit, meaning)} over every dataset table lib/run/h5schema.py declares and docs/reference.md lists
     (DATASETS, RAMP_DATASETS, FINAL, the /summary scalars and any table added later)."""
     from tools.reference import dataset_tables
     return {k: v[1:] for _, table in dataset_tables() for k, v in table.items()}
@@ -88,7 +89,7 @@ def _declared():
 
 def test_every_dataset_written_is_declared_with_its_unit_and_meaning(tmp_path):
     # the file a writer produces, against the schema the reference is generated from
-    from lib import summary
+    from lib.run import summary
     from tests.test_results import _start
     run = make_run()
     run.summary = dict(summary.flow_summary(run), error_model=summary.ERROR_MODEL)
@@ -102,7 +103,7 @@ def test_every_dataset_written_is_declared_with_its_unit_and_meaning(tmp_path):
     for name in ("run.h5", "ramp.h5"):
         written = _datasets(tmp_path / name)
         undeclared = sorted(set(written) - set(declared))
-        assert not undeclared, f"{name}: datasets missing from lib/h5schema.py: {undeclared}"
+        assert not undeclared, f"{name}: datasets missing from lib/run/h5schema.py: {undeclared}"
         assert written == {k: declared[k] for k in written}
     run_paths = set(_datasets(tmp_path / "run.h5"))
     missing = sorted(k for k in declared if not k.startswith("ramp/") and k not in run_paths)

@@ -9,7 +9,8 @@ import time
 
 import pytest
 
-from lib import h5schema, inputs, results
+from lib.run import h5schema, inputs
+from lib.study import results
 from tests.conftest import ROOT
 
 #: a committed result (compressed arrays, a summary, a final configuration)
@@ -103,7 +104,7 @@ def test_keep_reports_a_damaged_result_brings_the_others_and_its_watch_goes_on(f
 WRITE_UNDER_LIMIT = """
 import os, resource, sys
 sys.path.insert(0, {root!r})
-from lib import runfiles
+from lib.run import runfiles
 from tests.test_analysis import bagnold_run
 run = bagnold_run(20)[0]                    # a 60 kB result
 resource.setrlimit(resource.RLIMIT_FSIZE, (20 * 1024, resource.RLIM_INFINITY))
@@ -128,7 +129,7 @@ def test_a_file_size_limit_is_a_write_failure_not_a_crash(tmp_path):
 @pytest.mark.parametrize("name, words", [("EIO", "Input/output error"),
                                          ("EDQUOT", "Disk quota exceeded")])
 def test_other_write_errors_are_write_failures(tmp_path, monkeypatch, name, words):
-    from lib import runfiles
+    from lib.run import runfiles
     monkeypatch.setenv(runfiles.FAIL_WRITE_ENV, name)
     with pytest.raises(runfiles.WriteFailure, match=f"could not be written \\({words}: injected"):
         runfiles.guarded_write(str(tmp_path / "r.h5"), lambda: pytest.fail("written"), 0)
@@ -137,7 +138,8 @@ def test_other_write_errors_are_write_failures(tmp_path, monkeypatch, name, word
 @pytest.mark.parametrize("dt_frac", [1e-6, 1e-5, 3e-5])
 def test_a_tiny_dtfrac_gets_one_consistent_refusal(dt_frac):
     # was: "e must be in [1, 1)" and "dtFrac must be in (0, 0.153]", 1e-6 being inside
-    from lib import batch, contact, params
+    from lib.campaigns import batch
+    from lib.physics import contact, params
     with pytest.raises(params.ParamError) as got:
         batch.job_params({"dtFrac": repr(dt_frac)})
     assert str(got.value) == (f"dtFrac={dt_frac:g} is outside [0.001, 0.3] (time step as a "
@@ -245,7 +247,7 @@ def test_a_bang_column_cannot_reach_yade_batch_s_shell(tmp_path, col, val):
 
 
 def test_cell_values_are_numbers_strings_and_arithmetic():
-    from lib import batch
+    from lib.campaigns import batch
     assert batch.cell_value("1e5") == 1e5 and batch.cell_value("'runs/a.h5'") == "runs/a.h5"
     assert batch.cell_value("2*pi") == pytest.approx(6.283185307) and batch.cell_value("-3") == -3
     assert batch.cell_value("sqrt(4)") == 2.0 and batch.cell_value("True") is True

@@ -1,8 +1,8 @@
-"""The scheduling of campaigns/friction (lib/jobqueue.py) on fake jobs: order, needs, slots,
+"""The scheduling of campaigns/friction (lib/campaigns/jobqueue.py) on fake jobs: order, needs, slots,
 failures, re-planning, the deadline and an interrupt, without processes or YADE."""
 import dataclasses
 
-from lib import jobqueue
+from lib.campaigns import jobqueue
 
 
 @dataclasses.dataclass(frozen=True)

@@ -1,10 +1,10 @@
-"""Is the law local? lib.locality's test of one law across heights against one law per height."""
+"""Is the law local? lib.physics.locality's test of one law across heights against one law per height."""
 import math
 
 import numpy as np
 import pytest
 
-from lib import locality
+from lib.physics import locality
 
 
 def _points(laws, rng, slopes=(17, 19, 21), err=0.002, key=(1.0, 0.0)):

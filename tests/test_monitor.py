@@ -3,7 +3,7 @@ import sys
 
 import numpy as np
 
-from lib import monitor
+from lib.run import monitor
 from tests.conftest import ROOT
 from tests.test_profiles import lattice, snapshot
 
@@ -54,8 +54,8 @@ def test_progress_line_has_time_percent_eta_velocity_overlap():
 
 
 def test_lib_never_imports_yade():
-    code = ("import sys; import lib.params, lib.contact, lib.scene, lib.profiles, lib.h5schema, "
-            "lib.monitor, lib.rheology, lib.stats, lib.slabs; "
+    code = ("import sys; import lib.physics.params, lib.physics.contact, lib.physics.scene, lib.physics.profiles, lib.run.h5schema, "
+            "lib.run.monitor, lib.physics.rheology, lib.physics.stats, lib.physics.slabs; "
             "assert not any(m.startswith('yade') for m in sys.modules), 'yade imported'")
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
 

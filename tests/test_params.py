@@ -1,7 +1,7 @@
 import pytest
 
-from lib import params
-from lib.params import ParamError
+from lib.physics import params
+from lib.physics.params import ParamError
 
 
 def test_defaults_are_valid():

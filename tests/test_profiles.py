@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from lib import rheology
-from lib.profiles import ProfileAccumulator, Snapshot
+from lib.physics import rheology
+from lib.physics.profiles import ProfileAccumulator, Snapshot
 
 
 def snapshot(pos, vel, radius, large=None, contacts=(), t=0.0, length=10.0, omega=None):
@@ -126,8 +126,9 @@ def test_trim_drops_bins_above_the_highest_grain():
 
 def test_widen_errors_for_a_correlated_flow(tmp_path):
     import dataclasses
-    from lib import h5schema, params
-    from lib.profiles import widen_errors
+    from lib.run import h5schema
+    from lib.physics import params
+    from lib.physics.profiles import widen_errors
     from tests.test_rheology_stats import _ar1
     pos, r = lattice()
     acc = ProfileAccumulator(np.arange(8.0))

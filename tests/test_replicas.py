@@ -1,9 +1,10 @@
-"""lib.replicas on replicas of known scatter: the ratio, chi-square and pooled factor find the
+"""lib.study.replicas on replicas of known scatter: the ratio, chi-square and pooled factor find the
 factor by which stated errors fall short, and honest errors pass."""
 import numpy as np
 import pytest
 
-from lib import params, replicas
+from lib.physics import params
+from lib.study import replicas
 
 
 def test_honest_errors_give_ratio_one_and_chi2_inside_its_range():
@@ -60,7 +61,7 @@ def test_combine_takes_the_larger_of_stated_and_scatter_errors():
 
 
 def test_aggregate_combines_the_seeds_of_one_scene():
-    from lib import aggregate
+    from lib.study import aggregate
     base = dict(Dr=3.0, Sr=0.5, theta=17.0, H=30.0, L=50.0, kn=1e5, dtFrac=0.1, e=0.1, mu=0.4,
                 detectSteady=1, status="complete", steady="steady")
     q = {k: 1.0 for k in ("I_D", "I", "mu_star", "nu_bulk", "D_central", "vx_mean", "vx_surface",

@@ -1,12 +1,13 @@
 """Schema 2 result files: the flow summary and the final configuration round-trip, schema-1
-files still read, and the summary is lib.summary's rule applied to the stored profiles."""
+files still read, and the summary is lib.run.summary's rule applied to the stored profiles."""
 import shutil
 
 import h5py
 import numpy as np
 import pytest
 
-from lib import h5schema, scene, summary
+from lib.run import h5schema, summary
+from lib.physics import scene
 from tests.test_analysis import B, PHI, bagnold_run
 
 
@@ -85,7 +86,7 @@ def _v1_copy(src, dst):
 
 
 def test_bring_upgrades_a_schema_1_run_and_never_replaces(tmp_path):
-    from lib import results
+    from lib.study import results
     run, _ = bagnold_run(20)
     run.final = _start(np.random.default_rng(5))
     run.summary = dict(summary.flow_summary(run), error_model=summary.ERROR_MODEL)
@@ -113,7 +114,7 @@ def test_bring_upgrades_a_schema_1_run_and_never_replaces(tmp_path):
 def test_a_result_carries_its_final_state_and_init_needs_no_scene_file(tmp_path):
     """The /final arrays are the YADE scene's state bit for bit (the schema-1 upgrade path reads
     the scene with yade_scripts/final_arrays.py), and a run starts from them alone."""
-    from lib import results
+    from lib.study import results
     from tests.conftest import run_yade
     src = tmp_path / "src.h5"
     base = ["Sr=0.25", "Dr=2", "H=8", "L=20", "theta=22", "kn=2e4", "detectSteady=0",
@@ -148,7 +149,7 @@ def test_a_result_carries_its_final_state_and_init_needs_no_scene_file(tmp_path)
 ])
 def test_how_a_run_ended_is_what_the_friction_plan_reads(tmp_path, status, steady, outcome,
                                                           to_end):
-    from lib import frictionmethods, results
+    from lib.study import frictionmethods, results
     run, _ = bagnold_run(19)
     run.attrs.update(status=status, steady=steady)
     h5schema.write_run(tmp_path / "r.h5", run)

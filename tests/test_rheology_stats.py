@@ -3,7 +3,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from lib import rheology, stats
+from lib.physics import rheology, stats
 
 
 def test_mean_diameter_eq4():
@@ -91,7 +91,7 @@ def test_momentum_balance_of_an_exact_layer_and_of_its_sign_error():
 
 
 def test_flow_point_of_a_synthetic_bagnold_layer():
-    from lib.profiles import Profiles
+    from lib.physics.profiles import Profiles
     h, nu0, th, i_true = 30.0, 0.8, np.radians(20), 0.2
     edges = np.arange(0.0, 31.0)
     y = 0.5 * (edges[1:] + edges[:-1])
@@ -129,7 +129,7 @@ def test_flow_point_of_a_synthetic_bagnold_layer():
 
 
 def test_friction_fit_recovers_parameters_within_errors():
-    from lib.friction import fit_friction_law
+    from lib.physics.friction import fit_friction_law
     rng = np.random.default_rng(4)
     phi, b = 0.27, 0.55
     hits = 0
@@ -144,7 +144,7 @@ def test_friction_fit_recovers_parameters_within_errors():
 
 
 def test_friction_fit_with_errors_in_x():
-    from lib.friction import fit_friction_law
+    from lib.physics.friction import fit_friction_law
     x = np.array([0.05, 0.1, 0.15, 0.2, 0.25])
     f = fit_friction_law(x, 0.3 + 0.5 * x, np.full(5, 0.01), np.full(5, 0.01))
     assert f.phi == pytest.approx(0.3) and f.b == pytest.approx(0.5)
@@ -156,7 +156,7 @@ def test_friction_fit_is_not_flattened_by_scatter_in_I_D():
     """Ramp windows scatter in I_D by a good part of the range (D_r = 8: 0.03 of 0.04); a fit
     of mu* on I_D as if I_D were exact gives b x var(true) / var(measured) (here ~0.4 b).
     With the errors in I_D the line is York's: b within its error, the error honest."""
-    from lib.friction import fit_friction_law
+    from lib.physics.friction import fit_friction_law
     rng = np.random.default_rng(7)
     pulls, naive = [], []
     for trial in range(200):
@@ -172,7 +172,7 @@ def test_friction_fit_is_not_flattened_by_scatter_in_I_D():
 
 
 def test_friction_fit_limits_and_symmetry():
-    from lib.friction import fit_friction_law
+    from lib.physics.friction import fit_friction_law
     rng = np.random.default_rng(3)
     x = rng.uniform(0.02, 0.3, 15)
     sy, sx = rng.uniform(0.005, 0.02, 15), rng.uniform(0.005, 0.02, 15)
@@ -191,7 +191,7 @@ def test_friction_fit_limits_and_symmetry():
 
 
 def test_serial_points_widen_the_errors_when_their_noise_is_correlated():
-    from lib.friction import fit_friction_law
+    from lib.physics.friction import fit_friction_law
     rng = np.random.default_rng(5)
     n = 200
     x = np.linspace(0.03, 0.15, n)
@@ -204,7 +204,7 @@ def test_serial_points_widen_the_errors_when_their_noise_is_correlated():
 
 
 def test_window_errors_come_to_the_windows_scatter_about_the_trend():
-    from lib.friction import window_errors
+    from lib.physics.friction import window_errors
     rng = np.random.default_rng(2)
     theta = np.linspace(17, 21, 200)
     stated = np.linspace(0.002, 0.004, 200)
@@ -216,7 +216,7 @@ def test_window_errors_come_to_the_windows_scatter_about_the_trend():
 
 
 def test_why_unusable_is_the_one_filter_of_mixture_points():
-    from lib.aggregate import why_unusable
+    from lib.study.catalogue import why_unusable
     ok = {"status": "complete", "steady": "steady"}
     assert why_unusable(ok) == ""
     assert "failed" in why_unusable(dict(ok, status="failed: overlap"))
@@ -272,7 +272,7 @@ def test_block_error_factor_restores_the_true_scatter_of_means():
 
 
 def test_serial_factor_is_one_for_white_noise_and_the_ar1_factor_otherwise():
-    from lib.stats import serial_factor
+    from lib.physics.stats import serial_factor
     rng = np.random.default_rng(11)
     assert serial_factor(rng.normal(size=400)) == pytest.approx(1.0, abs=0.1)
     x = np.zeros(4000)
@@ -283,7 +283,7 @@ def test_serial_factor_is_one_for_white_noise_and_the_ar1_factor_otherwise():
 
 
 def test_block_means_are_the_means_over_block_slices():
-    from lib import stats
+    from lib.physics import stats
     x = np.random.default_rng(3).normal(size=1001)
     for k in (2, 7, 250):
         want = [x[s].mean() for s in stats.block_slices(len(x), k)]

@@ -1,4 +1,4 @@
-"""lib.runcontrol: a second process on the same result is refused; the lock dies with its holder."""
+"""lib.run.runcontrol: a second process on the same result is refused; the lock dies with its holder."""
 import os
 import signal
 import subprocess
@@ -7,10 +7,10 @@ import time
 
 import pytest
 
-from lib.runcontrol import hold_lock
+from lib.run.runcontrol import hold_lock
 from tests.conftest import ROOT
 
-HOLDER = ("import sys, time; sys.path.insert(0, {root!r}); from lib.runcontrol import hold_lock; "
+HOLDER = ("import sys, time; sys.path.insert(0, {root!r}); from lib.run.runcontrol import hold_lock; "
           "hold_lock({out!r}); print('held', flush=True); time.sleep(60)")
 
 

@@ -1,5 +1,5 @@
-"""lib.runfiles and lib.inputs without YADE: the result place, checkpoints that move or are
-damaged, refusals that name the file, the injected write failure; lib.runcontrol's lock."""
+"""lib.run.runfiles and lib.run.inputs without YADE: the result place, checkpoints that move or are
+damaged, refusals that name the file, the injected write failure; lib.run.runcontrol's lock."""
 import gzip
 import json
 import os
@@ -9,15 +9,16 @@ import h5py
 import numpy as np
 import pytest
 
-from lib import h5schema, inputs, params, runfiles
-from lib.params import ParamError
-from lib.runcontrol import hold_lock, release_lock
+from lib.run import h5schema, inputs, runfiles
+from lib.physics import params
+from lib.physics.params import ParamError
+from lib.run.runcontrol import hold_lock, release_lock
 
 
 def fake_checkpoint(ck, it, t, payload=b"scene", drop=()):
     """Commit a checkpoint as chute.py does: its 'scene' first (any gzip file), then the sidecar
     (with every record entry and array a resume needs, less those named in ``drop``)."""
-    from lib.profiles import ProfileAccumulator
+    from lib.physics.profiles import ProfileAccumulator
     scene = ck.scene_name(it)
     with gzip.open(scene, "wb") as g:
         g.write(payload * 1000)

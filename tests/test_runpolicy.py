@@ -1,11 +1,12 @@
-"""lib.runpolicy: the run's decisions on the synthetic flows of tests/test_steady.py, chunk by
+"""lib.run.runpolicy: the run's decisions on the synthetic flows of tests/test_steady.py, chunk by
 chunk as chute.py calls it, without YADE."""
 import numpy as np
 import pytest
 
-from lib import h5schema, params
-from lib.runpolicy import RunPolicy
-from lib.steady import STOPPED_VX
+from lib.run import h5schema
+from lib.physics import params
+from lib.run.runpolicy import RunPolicy
+from lib.physics.steady import STOPPED_VX
 from tests.test_steady import _slow_flow, noisy
 
 
@@ -131,7 +132,7 @@ def test_without_detection_the_window_is_the_last_tavg():
 
 
 def test_the_precision_stop_is_judged_on_the_honest_error(monkeypatch):
-    from lib import errors
+    from lib.physics import errors
     rng = np.random.default_rng(0)
     t = np.arange(0, 1000, 0.5)
     ts = series(t, noisy(t, np.full(len(t), 3.0), rng, amp=0.01))
@@ -150,7 +151,7 @@ def test_eta_of_a_run_that_stops_on_precision():
     """A run steady since t = 400 t0 whose <I_D> is known to 4 % at t = 600 t0 reaches 2 % after
     (4/2)^2 = 4 times its 200 t0 of averaging (errors as 1/sqrt(T)): it ends at 1200 t0, not
     at its 3000 t0 cap, and the progress line says both, naming which is which."""
-    from lib import monitor
+    from lib.run import monitor
     p = p_of()                              # detectSteady=1, precision 0.02, tEnd 3000
     policy = RunPolicy(p, t_steady=400.0)
     assert policy.expected_end(500.0) is None               # no precision test yet

@@ -3,7 +3,7 @@ import random
 import numpy as np
 import pytest
 
-from lib import params, scene
+from lib.physics import params, scene
 
 
 def test_counts_follow_sr_and_h():
@@ -155,7 +155,7 @@ def test_cell_limits():
 
 
 def test_bed_dips_of_equal_disks_and_of_a_drawn_bed():
-    from lib.scene import Bed, bed_dips, make_bed
+    from lib.physics.scene import Bed, bed_dips, make_bed
     equal = Bed(x=np.arange(50.0) + 0.5, d=np.ones(50))
     np.testing.assert_allclose(bed_dips(equal), np.sqrt(3) / 2)
     bed = make_bed(50.0, 0.2, np.random.default_rng(1))

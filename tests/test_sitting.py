@@ -1,4 +1,4 @@
-"""What fits in a sitting (lib/sitting.py) and the drivers' --until: jobs that cannot end by
+"""What fits in a sitting (lib/campaigns/sitting.py) and the drivers' --until: jobs that cannot end by
 the deadline are not started, jobs still running at it checkpoint and stop."""
 import datetime
 import os
@@ -9,7 +9,10 @@ import time
 import numpy as np
 import pytest
 
-from lib import batch, h5schema, params, sitting
+from lib.campaigns import batch, sitting
+from lib.run import h5schema
+from lib.physics import params
+from lib.study import cost
 from tests.conftest import ROOT
 from tests.test_campaign import RUN, campaign
 
@@ -47,7 +50,7 @@ def test_fit_in_sitting_keeps_order_and_lets_short_jobs_fill_in():
 def test_cost_left_subtracts_a_checkpoint(tmp_path):
     p = params.validate({"Dr": 2.0, "Sr": 0.5, "tEnd": 400.0, "detectSteady": 0})
     out = tmp_path / "r.h5"
-    full = batch.job_cost(p)[2]
+    full = cost.job_cost(p)[2]
     assert batch.cost_left(p, out) == full                               # no checkpoint
     np.savez(h5schema.checkpoint_sidecar(out), ts_t=np.array([0.5, 100.0]))
     assert h5schema.checkpoint_time(out) == 100.0

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from lib import slabs
+from lib.physics import slabs
 
 
 @pytest.mark.parametrize("r", [0.4, 0.5, 3.0])

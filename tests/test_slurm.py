@@ -1,4 +1,4 @@
-"""Campaigns through SLURM job arrays (lib/slurm.py, campaigns/run --slurm, campaigns/status).
+"""Campaigns through SLURM job arrays (lib/campaigns/slurm.py, campaigns/run --slurm, campaigns/status).
 
 The unit tests need nothing; the ``slurm`` tests run a real one-node SLURM on this machine in a
 private network namespace (tests/one_node_slurm.py, started once per session) and skip, with
@@ -15,7 +15,8 @@ import h5py
 import numpy as np
 import pytest
 
-from lib import batch, slurm
+from lib.campaigns import batch, slurm
+from lib.study import cost
 from tests.conftest import ROOT
 from tests.one_node_slurm import Cluster, Unavailable
 
@@ -68,8 +69,8 @@ def test_lead_and_time_limit():
 def test_limits_from_the_rows_costs():
     rows = [(f"r{i}", batch.job_params(row)) for i, (_, row) in
             enumerate(batch.read_table(os.path.join(ROOT, "campaigns", "paper.table")))]
-    rate = batch.calibrated_rate()
-    cost = {n: batch.job_cost(p, rate)[2] for n, p in rows}
+    rate = cost.calibrated_rate()
+    cost = {n: cost.job_cost(p, rate)[2] for n, p in rows}
     lim = slurm.limits(rows, {n for n, _ in rows})
     assert lim["time_s"] == slurm.choose_time(max(cost.values()), lim["lead_s"])
     assert lim["ramps"] is None and lim["lead_s"] > slurm.MIN_LEAD
@@ -81,7 +82,7 @@ def test_limits_from_the_rows_costs():
     # each ramp its own limit from its own cost, whatever --time says (ramps cannot resume)
     params = dict(rows)
     for src, limit in lim["ramp_time_s"].items():
-        own = batch.ramp_cost(params[src], 0.001, 23, rate)
+        own = cost.ramp_cost(params[src], 0.001, 23, rate)
         assert limit == slurm.choose_time(own, slurm.MIN_LEAD, margin=1.5) > 1.5 * own
     assert len(set(lim["ramp_time_s"].values())) > 1 and max(lim["ramp_time_s"].values()) > 7200
     fixed = slurm.limits(rows, {"r0"}, "2:00:00", ramp, ramp_time_text="3:00:00")
@@ -93,20 +94,20 @@ def test_limits_from_the_rows_costs():
 
 
 def test_calibrated_rate_is_the_median_the_committed_runs_reached(tmp_path):
-    from lib import h5schema
-    assert batch.measured_rate([3.0, 1.0, float("nan"), 0.0, 2.0]) == 2.0
-    assert batch.measured_rate([]) is None
+    from lib.run import h5schema
+    assert cost.measured_rate([3.0, 1.0, float("nan"), 0.0, 2.0]) == 2.0
+    assert cost.measured_rate([]) is None
     # the committed results' own attribute, complete runs only
     rates = []
-    for f in sorted(os.listdir(batch.COMMITTED)):
+    for f in sorted(os.listdir(cost.COMMITTED)):
         if f.endswith(".h5"):
-            a = h5schema.read_attrs(os.path.join(batch.COMMITTED, f))
+            a = h5schema.read_attrs(os.path.join(cost.COMMITTED, f))
             if a["status"] == "complete":
                 rates.append(a["particle_steps_per_s"])
     assert len(rates) > 20
-    assert batch.calibrated_rate() == pytest.approx(float(np.median(rates)))
-    assert 1e6 < batch.calibrated_rate() < batch.RATE       # loaded: slower than unloaded
-    assert batch.calibrated_rate(str(tmp_path)) == batch.RATE      # nothing measured there
+    assert cost.calibrated_rate() == pytest.approx(float(np.median(rates)))
+    assert 1e6 < cost.calibrated_rate() < cost.RATE       # loaded: slower than unloaded
+    assert cost.calibrated_rate(str(tmp_path)) == cost.RATE      # nothing measured there
 
 
 def test_critical_chain_names_the_longest_chain():
@@ -319,7 +320,9 @@ def test_estimate_adds_each_mixture_law_after_its_run(tmp_path):
     # of them has a checkpoint at a third of its cap; the other row is counted whole
     import dataclasses
     import numpy as np
-    from lib import batch, frictionmethods, h5schema
+    from lib.campaigns import batch
+    from lib.study import frictionmethods
+    from lib.run import h5schema
     from tests.test_analysis import bagnold_run
     (number, row), = [r for r in batch.read_table(table) if r[1]["Dr"] == "4"]
     p = batch.job_params(row)
@@ -355,7 +358,8 @@ def _row_result(table, row_text, **attrs):
     """A one-row table 'Dr Sr theta graded' at ``table`` and a synthetic complete result of
     its row, named as campaigns/run names it, beside it: (path, parameters, the Run)."""
     import dataclasses
-    from lib import batch, h5schema
+    from lib.campaigns import batch
+    from lib.run import h5schema
     from tests.test_analysis import bagnold_run
     table.write_text(f"Dr Sr theta graded\n{row_text}\n")
     (_, row), = batch.read_table(table)
@@ -395,9 +399,11 @@ def test_estimate_counts_a_run_not_steady_as_done_and_plans_the_law_from_its_con
 
 def test_estimate_plans_the_continuation_of_a_law_run_still_flowing_at_its_cap(tmp_path):
     """Dr 2 Sr 1/4: its 19 deg law run ended complete, not steady; what is left is its
-    continuation at 19 deg (lib.frictionmethods.continuation), not a slope below."""
+    continuation at 19 deg (lib.study.frictionmethods.continuation), not a slope below."""
     import dataclasses
-    from lib import batch, frictionmethods, h5schema
+    from lib.campaigns import batch
+    from lib.study import frictionmethods
+    from lib.run import h5schema
     table = tmp_path / "t.table"
     src, p, run = _row_result(table, "2 0.25 17 1")
     rel = os.path.join(os.path.relpath(tmp_path, ROOT), src.name)
@@ -723,9 +729,9 @@ def test_packed_rows_and_setup_in_bash_on_slurm(cluster, tmp_path):
 
 
 def test_the_stop_mark_is_what_the_runs_print():
-    """The batch shell recognises chute.py's own SIGTERM by this text (lib.slurm.STOP_MARK)."""
-    from lib import runcontrol
-    src = open(os.path.join(ROOT, "lib", "runcontrol.py")).read()
+    """The batch shell recognises chute.py's own SIGTERM by this text (lib.campaigns.slurm.STOP_MARK)."""
+    from lib.run import runcontrol
+    src = open(os.path.join(ROOT, "lib", "run", "runcontrol.py")).read()
     assert 'f"{who}: {run.interrupted} {STOP_MARK} "' in src
     assert slurm.STOP_MARK is runcontrol.STOP_MARK == "received: stopping"
 
@@ -903,13 +909,13 @@ def test_a_queued_row_is_left_alone_when_submitting_again(tmp_path):
 def test_lock_held_sees_a_live_holder_only(tmp_path):
     import subprocess
     import sys
-    from lib import runcontrol
+    from lib.run import runcontrol
     out = str(tmp_path / "r.h5")
     assert not runcontrol.lock_held(out)                       # no lock file
     open(out + ".lock", "w").close()
     assert not runcontrol.lock_held(out)                       # left behind, no holder
     holder = subprocess.Popen([sys.executable, "-c", (
-        "import sys, time; sys.path.insert(0, sys.argv[2]); from lib import runcontrol; "
+        "import sys, time; sys.path.insert(0, sys.argv[2]); from lib.run import runcontrol; "
         "runcontrol.hold_lock(sys.argv[1]); print('held', flush=True); time.sleep(60)"),
         out, os.path.dirname(os.path.dirname(os.path.abspath(__file__)))],
         stdout=subprocess.PIPE, text=True)

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from lib import steady
+from lib.physics import steady
 
 
 def noisy(t, mean, rng, amp=0.05, corr=0.9):
@@ -53,7 +53,7 @@ def test_nan_series_is_ignored_and_short_records_are_not_steady():
 
 def test_default_window_waits_out_a_slow_segregation_tail():
     # shaped on the Dr = 3, Sr = 1/2, theta = 20 deg run: v_x creeps up ~15 % over ~1000 t0
-    from lib import params
+    from lib.physics import params
     rng = np.random.default_rng(3)
     t = np.arange(0, 2000, 0.5)
     vx = noisy(t, 5.35 - 1.2 * np.exp(-t / 400), rng, amp=0.01)
@@ -87,7 +87,7 @@ def test_halves_steadiness_verdict():
 
 
 def test_is_stopped_on_the_window_mean():
-    from lib.steady import STOPPED_VX, is_stopped
+    from lib.physics.steady import STOPPED_VX, is_stopped
     assert is_stopped([0.0, 0.5 * STOPPED_VX, -0.5 * STOPPED_VX])
     assert not is_stopped([2 * STOPPED_VX] * 3)
     assert not is_stopped([-2 * STOPPED_VX] * 3)

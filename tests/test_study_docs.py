@@ -34,7 +34,7 @@ def test_tables_from_synthetic_results_of_two_seeds(tmp_path):
     rows for the two seeds of one scene."""
     import numpy as np
 
-    from lib import h5schema, summary
+    from lib.run import h5schema, summary
     from tests.test_analysis import bagnold_run
     from tests.test_results import _start
     for seed in (1, 2):
@@ -74,7 +74,7 @@ def test_a_continuation_takes_the_row_of_a_run_not_steady_and_a_longer_cell_is_c
     beside the mixture's L = 50 run in the cell block, not mixed into its row."""
     import numpy as np
 
-    from lib import h5schema, summary
+    from lib.run import h5schema, summary
     from tests.test_analysis import bagnold_run
     from tests.test_results import _start
 
@@ -110,7 +110,7 @@ def test_a_continuation_takes_the_row_of_a_run_not_steady_and_a_longer_cell_is_c
         "| +0.0σ, +0.0σ, +0.0σ |")
     data = gen[(study_docs.STUDY, "data")]
     assert "p`: 2 result files" in data and "c`: 1 result files" in data
-    # a law run at 19 deg and its continuation there (lib.frictionmethods.continuation): both
+    # a law run at 19 deg and its continuation there (lib.study.frictionmethods.continuation): both
     # law runs, not profiles; the paper's parts against the target, in work
     write(tmp_path / "p" / "law.h5", theta=19.0, init="cont.h5", init_theta=17.0,
           t_reached=1500.0, steady="not steady")
@@ -120,8 +120,9 @@ def test_a_continuation_takes_the_row_of_a_run_not_steady_and_a_longer_cell_is_c
     cost = gen[(study_docs.STUDY, "cost")]
     assert "| friction laws: method c steady runs from a 17° state | 2 | 0.33 |" in cost
     assert "| profiles: each scene's campaign run | 2 | 0.25 |" in cost
-    from lib import batch, params
-    one = batch.job_cost(params.defaults(dict(Dr=3.0, Sr=0.25, tEnd=1.0)))[2]
+    from lib.physics import params
+    from lib.study import cost as cost_model
+    one = cost_model.job_cost(params.defaults(dict(Dr=3.0, Sr=0.25, tEnd=1.0)))[2]
     work = one * (2000 + 700 + 1500 + 1300) / 3600
     assert (f"(the parts *profiles* and *friction laws*: 4 results) cost 0.58 core-hours of "
             f"wall time, {work:.2f} core-hours of work") in cost
@@ -131,7 +132,7 @@ def test_a_continuation_takes_the_row_of_a_run_not_steady_and_a_longer_cell_is_c
     gen = study_docs.blocks([str(tmp_path / "p")], cell=str(tmp_path / "c2"))
     assert "Dr 3 Sr 0.25 seed 1 at 17° (graded, L = 100, 2000 t0) | 10 |" in gen[
         (study_docs.STUDY, "unsteady")]
-    # a law point averaged longer (lib.frictionmethods.extension) is the laws' work, its own part
+    # a law point averaged longer (lib.study.frictionmethods.extension) is the laws' work, its own part
     write(tmp_path / "p" / "law-extended.h5", theta=19.0, init="law-continued.h5",
           init_theta=19.0, deposit_theta=17.0, detectSteady=0, t_reached=400.0, wall_time=360.0)
     gen = study_docs.blocks([str(tmp_path / "p")], cell=str(tmp_path / "none"))
@@ -147,17 +148,18 @@ def test_a_continuation_takes_the_row_of_a_run_not_steady_and_a_longer_cell_is_c
 
 
 def test_the_error_model_in_force_is_the_one_the_committed_replicas_give():
-    from lib import errors, replicas
+    from lib.physics import errors
+    from lib.study import replicas
     runs = study_docs.load(study_docs.DEFAULT_RESULTS)
     assert replicas.calibrate(replica_tables.replica_scenes(runs)) == errors.FLOOR
 
 
 def test_the_campaign_friction_method_is_the_one_the_committed_comparison_chooses():
-    """lib.frictionmethods.CAMPAIGN must be the method the committed comparison chooses (once
+    """lib.study.frictionmethods.CAMPAIGN must be the method the committed comparison chooses (once
     some mixture has all three measured), as errors.FLOOR must be what the replicas give."""
     import glob
     from analysis import friction_law
-    from lib import frictionmethods
+    from lib.study import frictionmethods
     d = study_docs.DEFAULT_RESULTS[0]
     files = sorted(glob.glob(os.path.join(d, "*.h5")) + glob.glob(os.path.join(d, "ramps", "*.h5")))
     costs = {}
@@ -209,7 +211,7 @@ def test_relaxation_table_finds_a_slower_first_block_of_the_runs_up_the_slope(tm
     block's I_D against the others, and its share of the point's mean (1 / 8 blocks)."""
     import numpy as np
 
-    from lib import h5schema, summary
+    from lib.run import h5schema, summary
     from tests.test_analysis import bagnold_run
     start, _ = bagnold_run(17, sr=0.5, dr=4.0)
     start.attrs.update(t_reached=900.0, t_steady=300.0)

@@ -5,7 +5,7 @@ import subprocess
 
 import pytest
 
-from lib import batch
+from lib.campaigns import batch
 from tests.conftest import ROOT
 
 
@@ -32,7 +32,7 @@ def test_the_tables_of_both_folders_are_found():
 def test_every_row_is_a_valid_job(table):
     rows = batch.read_table(table)
     assert rows
-    # a row's result is DIR/<job_name>.h5: its description, else lib.params.default_out's name
+    # a row's result is DIR/<job_name>.h5: its description, else lib.physics.params.default_out's name
     names = [batch.job_name(r, batch.job_params(r)) for _, r in rows]
     assert len(set(names)) == len(names), "two rows give the same result file"
 

@@ -7,7 +7,8 @@ import subprocess
 import numpy as np
 import pytest
 
-from lib import benchmark, h5schema
+from lib.study import benchmark
+from lib.run import h5schema
 from tests.conftest import ROOT, run_yade
 
 pytestmark = pytest.mark.yade
@@ -43,7 +44,7 @@ def test_sweep_and_report(start, tmp_path):
     assert "| tiny | reference |" in md and "| tiny | coarse | 10000 | 0.15 |" in md
     assert (tmp_path / "r" / "benchmark.png").exists()
     # a 10 d_s layer has no bin in 5 <= y <= H - 5: the profiles are compared over the central
-    # half (lib.rheology.central_part), so the CI-sized benchmark checks the distances too
+    # half (lib.physics.rheology.central_part), so the CI-sized benchmark checks the distances too
     out = benchmark.compare(h5schema.read_run(tmp_path / "s" / "coarse.h5"),
                             h5schema.read_run(tmp_path / "s" / "fine.h5"))
     assert np.isfinite(out["l2_vx"]) and 0 < out["l2_vx"] < 1

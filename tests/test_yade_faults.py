@@ -12,7 +12,7 @@ import h5py
 import numpy as np
 import pytest
 
-from lib import h5schema, runfiles
+from lib.run import h5schema, runfiles
 from tests.conftest import ROOT, YADE, run_yade
 from tests.test_hostile import COMMITTED, damage
 

@@ -2,12 +2,12 @@
 
 In a steady uniform flow the time-averaged stress must carry the weight of the material above:
 P = rho g cos(theta) int_y nu dy' and tau = rho g sin(theta) int_y nu dy', so mu* = tan(theta).
-With the consistent coarse-graining (lib.cg) the weight is that of the centres on the stresses'
-own kernel (lib.rheology.weight_load), exact bin by bin up to sampling noise.
+With the consistent coarse-graining (lib.physics.cg) the weight is that of the centres on the stresses'
+own kernel (lib.physics.rheology.weight_load), exact bin by bin up to sampling noise.
 This checks the kinetic and the contact parts of the stress together, and the sign of tau
-(tau = -sigma_xy, lib.rheology.pressure_shear). Instantaneous contact stresses fluctuate
+(tau = -sigma_xy, lib.physics.rheology.pressure_shear). Instantaneous contact stresses fluctuate
 strongly and the whole profile moves together, so comparisons are made in block-averaging
-standard errors (widened for the flow's correlation, lib.profiles.widen_errors).
+standard errors (widened for the flow's correlation, lib.physics.profiles.widen_errors).
 
 - a short flow (default suite, 15-35 s): a 10 d_s quasi-monodisperse layer at 21 deg, 100 t0
   averaged after 60 t0, sampled every 0.025 t0. Measured (seed 2): the mean of P - weight over
@@ -19,7 +19,8 @@ standard errors (widened for the flow's correlation, lib.profiles.widen_errors).
 import numpy as np
 import pytest
 
-from lib import cg, h5schema, rheology
+from lib.physics import cg, rheology
+from lib.run import h5schema
 from tests.conftest import run_yade
 
 pytestmark = pytest.mark.yade
@@ -42,7 +43,7 @@ def test_short_flow_stress_carries_the_weight_and_would_catch_a_wrong_stress(tmp
     assert inside.sum() >= 8 and top.sum() >= 3
     assert np.all(np.diff(pr.vx[inside]) > 0)       # sheared, faster towards the surface
     # bin by bin (eq. 3), within Z standard errors, where the consistent fields' kernel clears
-    # the bed (below, it also sees part of the bed's support: lib.rheology.balance_bins)
+    # the bed (below, it also sees part of the bed's support: lib.physics.rheology.balance_bins)
     assert pr.weight is not None
     exact = inside & cg.clears_bed(pr.y, pr.cg_width)
     assert exact.sum() >= 5

@@ -3,7 +3,8 @@ run's slope and contacts, and a start state with other grains is refused."""
 import numpy as np
 import pytest
 
-from lib import aggregate, h5schema
+from lib.study import aggregate, catalogue
+from lib.run import h5schema
 from tests.conftest import run_yade
 
 pytestmark = pytest.mark.yade
@@ -33,15 +34,15 @@ def test_a_run_started_from_a_flow_goes_on_flowing(source, tmp_path):
     assert run.attrs["init"] == str(source)
     assert run.attrs["init_theta"] == 21.0 and "init_theta" not in src.attrs
     assert run.attrs["deposit_theta"] == 21.0              # the chain began at 21 deg
-    assert not aggregate.is_continuation(run.attrs)        # a friction-law run, at 22 deg
-    # continued at 22 deg (lib.frictionmethods.continuation): still a law run, not a profile
+    assert not catalogue.is_continuation(run.attrs)        # a friction-law run, at 22 deg
+    # continued at 22 deg (lib.study.frictionmethods.continuation): still a law run, not a profile
     more = tmp_path / "more.h5"
     res = run_yade("yade_scripts/chute.py", *args(nxt), f"init={out}",
                    f"out={more}")
     assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
     cont = h5schema.read_run(more).attrs
     assert (cont["init_theta"], cont["deposit_theta"]) == (22.0, 21.0)
-    assert not aggregate.is_continuation(cont)
+    assert not catalogue.is_continuation(cont)
     t, vx = run.timeseries["t"], run.timeseries["vx_mean"]
     assert t[0] < 0.1                                      # the clock restarts at 0
     v_src = src.timeseries["vx_mean"][-1]

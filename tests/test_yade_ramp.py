@@ -4,7 +4,7 @@ import os
 import numpy as np
 import pytest
 
-from lib import h5schema
+from lib.run import h5schema
 from tests.conftest import run_yade
 
 pytestmark = pytest.mark.yade

@@ -8,7 +8,7 @@ import time
 import numpy as np
 import pytest
 
-from lib import h5schema
+from lib.run import h5schema
 from tests.conftest import ROOT, YADE, run_yade
 
 pytestmark = pytest.mark.yade
@@ -35,7 +35,7 @@ def test_kill_and_resume_matches_uninterrupted_run(tmp_path):
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     assert not b.exists() and (tmp_path / "b.ckpt.npz").exists()
-    # the newest and the previous generation (lib.runfiles), one more if killed mid-save
+    # the newest and the previous generation (lib.run.runfiles), one more if killed mid-save
     assert len(list(tmp_path.glob("b.ckpt-*.yade.gz"))) in (1, 2, 3)
 
     refused = run_yade("yade_scripts/chute.py", *ARGS, f"out={b}")

@@ -6,7 +6,8 @@ import os
 import numpy as np
 import pytest
 
-from lib import h5schema, params, rheology, scene
+from lib.run import h5schema
+from lib.physics import params, rheology, scene
 from tests.conftest import run_yade
 
 pytestmark = pytest.mark.yade
@@ -21,7 +22,7 @@ def test_restitution_of_four_pair_kinds():
     assert set(lines) == {"small-small", "small-large", "large-large", "grain-bed"}
     e_ss = float(lines["small-small"][1])
     assert abs(e_ss - 0.1) < 0.003
-    for kind, words in lines.items():           # YADE agrees with lib.contact's model of it
+    for kind, words in lines.items():           # YADE agrees with lib.physics.contact's model of it
         measured, predicted = float(words[1]), float(words[words.index("predicted") + 1])
         assert measured == pytest.approx(predicted, abs=1e-4), kind
     assert float(lines["large-large"][1]) > e_ss       # heavier pairs: less relative damping

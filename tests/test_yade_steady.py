@@ -3,7 +3,8 @@ requested precision; a steep slope that keeps accelerating is never averaged as 
 import numpy as np
 import pytest
 
-from lib import h5schema, rheology
+from lib.run import h5schema
+from lib.physics import rheology
 from tests.conftest import run_yade
 
 pytestmark = pytest.mark.yade

@@ -13,7 +13,7 @@ from yade import (O, Body, ForceResetter, InsertionSortCollider, Bo1_Sphere_Aabb
                   Law2_ScGeom_ViscElPhys_Basic, Matrix3, NewtonIntegrator, Sphere, State, ViscElMat,
                   Vector3, Aabb)
 
-from lib import scene
+from lib.physics import scene
 from yade_scripts import state
 
 
@@ -58,12 +58,12 @@ def engines(gravity, verlet_dist, sampler_engines=()):
 
 def chute_scene(p, cal, verlet_dist, sampler_engines, start=None):
     """Create the periodic chute of parameters ``p`` in O (replacing any scene) and return
-    (lib.scene.Cell, meta dict with N_bed and nu_deposit).
+    (lib.physics.scene.Cell, meta dict with N_bed and nu_deposit).
 
-    One numpy Generator seeded by ``seed`` draws sizes, bed and deposit (lib.scene). The bed's
+    One numpy Generator seeded by ``seed`` draws sizes, bed and deposit (lib.physics.scene). The bed's
     disks are clumped into one non-dynamic body, whose members never collide with each other;
     grains are tagged by groupMask (yade_scripts.state). Gravity g (sin theta, -cos theta).
-    With ``start`` (a lib.scene.Start) its grains, velocities and bed replace the random draw:
+    With ``start`` (a lib.physics.scene.Start) its grains, velocities and bed replace the random draw:
     only the state is taken over, every contact and engine is new (kn, dt, theta of ``p``).
     """
     if start is None:

@@ -1,6 +1,6 @@
 """One chute run: a bidisperse layer of disks flowing down a rough incline, headless.
 
-    yade -n -x yade_scripts/chute.py [NAME=VALUE ...]          # names: lib/params.py, README
+    yade -n -x yade_scripts/chute.py [NAME=VALUE ...]          # names: lib/physics/params.py, README
     yade-batch TABLE yade_scripts/chute.py                     # table columns: the same names
 
 Builds a one-particle-thick periodic chute of spheres constrained to the xy plane (dynamically 2D
@@ -8,8 +8,8 @@ disks), a rough bed of fixed disks clumped into one body, YADE's frictional visc
 calibrated to the restitution e, deposits the grains at random without overlap or velocity and
 lets them flow under gravity g (sin theta, -cos theta). A PyRunner samples the state every
 ``sampleEvery``: time series always, profiles while averaging. The run's decisions (steady,
-lost, stopped, precision, overlap warning) are lib.runpolicy's; its files (checks of the result
-place, checkpoints, the result) lib.runfiles'. Writes one HDF5 file (lib/h5schema.py)
+lost, stopped, precision, overlap warning) are lib.run.runpolicy's; its files (checks of the result
+place, checkpoints, the result) lib.run.runfiles'. Writes one HDF5 file (lib/run/h5schema.py)
 atomically. Exit codes: 0 complete (steady or not), 2 refused before anything was built (or no
 usable checkpoint to resume), 3 stopped as numerically broken (the file says why and keeps what
 was measured), 4 interrupted by SIGTERM/SIGINT (the run pauses at once and writes a
@@ -28,11 +28,12 @@ import numpy as np  # noqa: E402
 from yade import O, PyRunner, utils  # noqa: E402
 from yade.config import version as yade_version  # noqa: E402
 
-from lib import cg, h5schema, monitor, params, runfiles, scene  # noqa: E402
-from lib.frames import FrameRecorder  # noqa: E402
-from lib.runcontrol import hold_lock, release_all, stop_on_signal  # noqa: E402
-from lib.runpolicy import RunPolicy  # noqa: E402
-from lib.profiles import ProfileAccumulator, frames_per_pack  # noqa: E402
+from lib.physics import cg, params, scene  # noqa: E402
+from lib.run import h5schema, monitor, runfiles  # noqa: E402
+from lib.run.frames import FrameRecorder  # noqa: E402
+from lib.run.runcontrol import hold_lock, release_all, stop_on_signal  # noqa: E402
+from lib.run.runpolicy import RunPolicy  # noqa: E402
+from lib.physics.profiles import ProfileAccumulator, frames_per_pack  # noqa: E402
 from yade_scripts import build, state  # noqa: E402
 
 EXIT_REFUSED, EXIT_BROKEN, EXIT_INTERRUPTED, EXIT_UNWRITTEN = 2, 3, 4, 5
@@ -42,7 +43,7 @@ POLL = 0.05
 
 def read_params(argv):
     """CLI NAME=VALUE pairs, then a yade-batch table line if any: (validated parameters,
-    lib.contact.Calibration); ParamError names the parameter, its range and the value."""
+    lib.physics.contact.Calibration); ParamError names the parameter, its range and the value."""
     over = params.parse_cli(argv)
     utils.readParamsFromTable(noTableOk=True, unknownOk=True, **params.defaults(over))
     from yade.params import table
@@ -52,7 +53,7 @@ def read_params(argv):
 class Chute:
     """A run in YADE: samples the scene (``tick``, the PyRunner callback), feeds the run policy
     after every chunk (``check``), advances to the end (``run``), checkpoints (``save``) and
-    assembles the result (``result``). The decisions are ``self.policy``'s (lib.runpolicy)."""
+    assembles the result (``result``). The decisions are ``self.policy``'s (lib.run.runpolicy)."""
 
     def __init__(self, p, cal, cell, meta):
         self.p, self.cal, self.cell, self.meta = p, cal, cell, meta
@@ -69,7 +70,7 @@ class Chute:
         self.finished = False           # tEnd or the precision reached (a signal then changes nothing)
 
     def restore(self, saved):
-        """Continue from a lib.runfiles.Saved checkpoint (its scene already loaded); True if
+        """Continue from a lib.run.runfiles.Saved checkpoint (its scene already loaded); True if
         it holds a finished run (its result only remains to be written)."""
         self.acc, self.series = saved.accumulator(), saved.series()
         self.frames = saved.frames(self.p["framesEvery"], self.p["sampleEvery"])

@@ -3,8 +3,8 @@
     yade -n -x yade_scripts/final_arrays.py RESULT.h5 OUT.npz
 
 Loads RESULT's <stem>.final.yade.gz and writes the grains, velocities, spins, bed and cell
-height (lib.scene.Start, via yade_scripts/state.read_start, the one reader of YADE state) with
-lib.results.start_to_npz. Used by campaigns/keep to bring older results into schema 2.
+height (lib.physics.scene.Start, via yade_scripts/state.read_start, the one reader of YADE state) with
+lib.study.results.start_to_npz. Used by campaigns/keep to bring older results into schema 2.
 Exit 0 on success, 2 if the scene is missing.
 """
 import os
@@ -15,7 +15,8 @@ sys.path.insert(0, ROOT)
 
 from yade import O  # noqa: E402
 
-from lib import h5schema, results  # noqa: E402
+from lib.run import h5schema  # noqa: E402
+from lib.study import results  # noqa: E402
 from yade_scripts import state  # noqa: E402
 
 

@@ -9,8 +9,8 @@ as chute.py's ``init=`` builds it (yade_scripts/build.chute_scene: the source's 
 velocities and bed, new contacts), with the source run's mixture, contact law and time step;
 times continue from the source's ``t_reached``. theta(t) = theta_0 + rate (t - t_0)
 is applied to gravity every ``updateEvery`` steps. Each window of ``window`` t0 is sampled
-every ``sampleEvery`` and summarised by lib.rheology.flow_point (errors from ``nBlocks``
-blocks inside the window). Parameters: lib/params.py RAMP_SPEC. Result: lib/h5schema.py
+every ``sampleEvery`` and summarised by lib.physics.rheology.flow_point (errors from ``nBlocks``
+blocks inside the window). Parameters: lib/physics/params.py RAMP_SPEC. Result: lib/run/h5schema.py
 write_ramp. Exit codes as chute.py: 0 complete, 2 refused, 3 numerically broken, 4 interrupted
 by SIGTERM/SIGINT at the end of a window (in both of the last cases the windows so far are
 written; a ramp has no checkpoint: it is run again), 5 the result could not be written (a
@@ -27,9 +27,10 @@ sys.path.insert(0, ROOT)
 import numpy as np  # noqa: E402
 from yade import O, NewtonIntegrator, PyRunner, Vector3  # noqa: E402
 
-from lib import contact, h5schema, monitor, params, rheology, runfiles, scene  # noqa: E402
-from lib.profiles import ProfileAccumulator  # noqa: E402
-from lib.runcontrol import hold_lock, release_all, stop_on_signal  # noqa: E402
+from lib.physics import contact, params, rheology, scene  # noqa: E402
+from lib.run import h5schema, monitor, runfiles  # noqa: E402
+from lib.physics.profiles import ProfileAccumulator  # noqa: E402
+from lib.run.runcontrol import hold_lock, release_all, stop_on_signal  # noqa: E402
 from yade_scripts import build, state  # noqa: E402
 
 EXIT_REFUSED, EXIT_BROKEN, EXIT_INTERRUPTED, EXIT_UNWRITTEN = 2, 3, 4, 5
@@ -48,7 +49,7 @@ class Ramp:
         self.y_top_max = y_top_max
         self.points = {k.split("/")[1]: [] for k in h5schema.RAMP_DATASETS}
         self.vx, self.failure = [], None
-        self.interrupted = None          # set by lib.runcontrol.stop_on_signal
+        self.interrupted = None          # set by lib.run.runcontrol.stop_on_signal
 
     def theta(self, t):
         th = self.theta0 + self.p["rate"] * (t - self.t0)
@@ -85,7 +86,7 @@ class Ramp:
 
 
 def source_start(source, src):
-    """lib.scene.Start of the end of a ramp's ``source=`` (attributes ``src``): its /final
+    """lib.physics.scene.Start of the end of a ramp's ``source=`` (attributes ``src``): its /final
     arrays, else (schema 1) its final YADE scene loaded and read; ParamError naming source=."""
     if src["status"] != "complete":
         raise params.ParamError(f"source={source} is not complete ({src['status']})")

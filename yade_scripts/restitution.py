@@ -9,7 +9,7 @@ inside a time step the contact begins), and prints one line per kind:
     small-small 0.100003 std 0.00703 min 0.0880 max 0.1121 predicted 0.100000 phases 64
 
 The first number is the measured restitution -u_out/u_in averaged over the phases; ``predicted``
-is lib.contact's discrete model of the same collision at the same dt (they agree to round-off).
+is lib.physics.contact's discrete model of the same collision at the same dt (they agree to round-off).
 """
 import os
 import sys
@@ -19,7 +19,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(sys.argv[0]))
 
 from yade import O  # noqa: E402
 
-from lib import contact, params  # noqa: E402
+from lib.physics import contact, params  # noqa: E402
 from yade_scripts import build  # noqa: E402
 
 ACCEPTED = ("e", "kn", "dtFrac", "Dr", "ktkn", "mu")

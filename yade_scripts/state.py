@@ -1,4 +1,4 @@
-"""The one place where YADE's scene is read: copy it into a lib.profiles.Snapshot.
+"""The one place where YADE's scene is read: copy it into a lib.physics.profiles.Snapshot.
 
 Bodies are told apart by ``groupMask``: small grains SMALL, large grains LARGE, bed disks BED.
 All three share bit 1, because YADE's collider only pairs bodies whose masks share a bit.
@@ -8,8 +8,8 @@ import gzip
 import numpy as np
 from yade import O
 
-from lib.profiles import Snapshot
-from lib.scene import Bed, Grains, Start
+from lib.physics.profiles import Snapshot
+from lib.physics.scene import Bed, Grains, Start
 
 SMALL, LARGE, BED = 1 | 2, 1 | 4, 1 | 8
 
@@ -25,7 +25,7 @@ def grain_ids():
 
 
 def read_state(ids, large):
-    """Copy the current scene into a Snapshot (reduced units; see lib.profiles.Snapshot).
+    """Copy the current scene into a Snapshot (reduced units; see lib.physics.profiles.Snapshot).
 
     ids, large : from :func:`grain_ids`. Only real interactions are read; the force on body 1
     is -(normalForce + shearForce) (Law2_ScGeom_ViscElPhys_Basic adds +f to body 2, -f to
@@ -100,7 +100,7 @@ def read_bed():
 
 
 def read_start():
-    """The current scene's grains (with velocities) and bed as a lib.scene.Start, for a run that
+    """The current scene's grains (with velocities) and bed as a lib.physics.scene.Start, for a run that
     continues from this state (``init``). Grains in id order, bed disks sorted along x."""
     ids, large = grain_ids()
     snap = read_state(ids, large)

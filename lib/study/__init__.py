@@ -1,0 +1,3 @@
+"""The study over many runs: what each result is and how it is used (aggregation, the
+friction-law methods, replicas, benchmarks) and the tables it writes. Imports lib.physics and
+lib.run."""
