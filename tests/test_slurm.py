@@ -70,9 +70,9 @@ def test_limits_from_the_rows_costs():
     rows = [(f"r{i}", batch.job_params(row)) for i, (_, row) in
             enumerate(batch.read_table(os.path.join(ROOT, "campaigns", "paper.table")))]
     rate = cost.calibrated_rate()
-    cost = {n: cost.job_cost(p, rate)[2] for n, p in rows}
+    seconds = {n: cost.job_cost(p, rate)[2] for n, p in rows}
     lim = slurm.limits(rows, {n for n, _ in rows})
-    assert lim["time_s"] == slurm.choose_time(max(cost.values()), lim["lead_s"])
+    assert lim["time_s"] == slurm.choose_time(max(seconds.values()), lim["lead_s"])
     assert lim["ramps"] is None and lim["lead_s"] > slurm.MIN_LEAD
     ramp = dict(theta=17, to=23, rate=0.001, window=20)
     lim = slurm.limits(rows, {"r0"}, "2:00:00", ramp)
