@@ -169,11 +169,11 @@ SMOKE = os.path.join(ROOT, "campaigns", "smoke.table")
 
 
 @pytest.mark.yade
-@pytest.mark.parametrize("name", ["x;touch${IFS}PWNED;y", "run(1)", "it's$HOME&`id`|\\"])
-def test_no_character_of_out_reaches_a_shell(tmp_path, name):
+def test_no_character_of_out_reaches_a_shell(tmp_path):
     # yade-batch runs each job through an unquoted sh -c line that named the table and the log
-    # by their paths: ';' ran a command, '(' failed in sh and left the driver waiting forever
-    out = tmp_path / name
+    # by their paths: ';' ran a command, '(' failed in sh and left the driver waiting forever.
+    # One folder name holds every character a shell reads (one campaign, not one per character)
+    out = tmp_path / "-".join(["x;touch${IFS}PWNED;y", "run(1)", "it's$HOME&`id`|\\"])
     res = tool("campaigns/run", SMOKE, "--out", out, cwd=tmp_path)
     assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
     assert not (tmp_path / "PWNED").exists() and not os.path.exists("/tmp/PWNED")
@@ -260,8 +260,9 @@ def test_cell_values_are_numbers_strings_and_arithmetic():
 def test_two_drivers_on_one_folder_never_share_a_row(tmp_path):
     # the second reported a false FAILED for a row the first ran, and both wrote its log
     t = tmp_path / "t.table"
+    # 15 t0 each: seconds of running left when the second driver starts, which takes < 1 s
     t.write_text("Dr Sr theta H L detectSteady tEnd tAvg sampleEvery kn seed\n"
-                 "2 0.5 22 6 15 0 30 2 0.1 1e4 1\n"
+                 "2 0.5 22 6 15 0 15 2 0.1 1e4 1\n"
                  "= 0 = = = = = = = = 2\n")
     out = tmp_path / "c"
     first = subprocess.Popen(["/usr/bin/python3", os.path.join(ROOT, "campaigns", "run"), str(t),
@@ -288,11 +289,11 @@ def test_two_drivers_on_one_folder_never_share_a_row(tmp_path):
                if f.endswith(".h5"))
 
 
-@pytest.fixture
-def clone(tmp_path):
+@pytest.fixture(scope="module")
+def committed_clone(tmp_path_factory):
     """A copy of this working tree whose files are all committed in a git repository of its
-    own: what a user's clone is, to damage and run the study's commands in."""
-    where = tmp_path / "clone"
+    own: what a user's clone is (made once per module: copying the tree takes seconds)."""
+    where = tmp_path_factory.mktemp("hostile") / "clone"
     shutil.copytree(ROOT, where, ignore=shutil.ignore_patterns(
         ".git", "__pycache__", ".pytest_cache", "runs"))
     env = dict(os.environ, GIT_AUTHOR_NAME="t", GIT_AUTHOR_EMAIL="t@t", GIT_COMMITTER_NAME="t",
@@ -301,6 +302,17 @@ def clone(tmp_path):
         subprocess.run(["git", "-C", str(where), *cmd], check=True, env=env,
                        capture_output=True)
     return where
+
+
+@pytest.fixture
+def clone(committed_clone):
+    """The committed clone, to damage and run the study's commands in; put back as committed
+    (tracked files checked out, untracked ones removed) after each test."""
+    assert git_status(committed_clone) == ""
+    yield committed_clone
+    for cmd in (["checkout", "-q", "--", "."], ["clean", "-fdq"]):
+        subprocess.run(["git", "-C", str(committed_clone), *cmd], check=True,
+                       capture_output=True)
 
 
 def git_status(where):

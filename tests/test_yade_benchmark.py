@@ -13,7 +13,6 @@ from tests.conftest import ROOT, run_yade
 
 pytestmark = pytest.mark.yade
 
-START = dict(Sr=0, H=10, L=20, theta=21, kn=2e4, detectSteady=0, tEnd=30, tAvg=10, sampleEvery=0.25, seed=2)
 
 
 def py(*args):
@@ -21,12 +20,10 @@ def py(*args):
                           timeout=600)
 
 
-@pytest.fixture(scope="module")
-def start(tmp_path_factory):
-    out = tmp_path_factory.mktemp("bench") / "start.h5"
-    res = run_yade("yade_scripts/chute.py", *[f"{k}={v}" for k, v in START.items()], f"out={out}")
-    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
-    return out
+@pytest.fixture
+def start(short_flow):
+    """The start state: the session's short flow (tests/conftest.py), Sr 0, H 10, L 20, 21 deg."""
+    return short_flow
 
 
 def test_sweep_and_report(start, tmp_path):

@@ -92,8 +92,8 @@ def interrupted(tmp_path, name, extra=()):
     """A run stopped by SIGTERM after its first chunk: exit 4 with a checkpoint."""
     out, log = tmp_path / f"{name}.h5", tmp_path / f"{name}.log"
     args = [a for a in TINY if not a.startswith(("tEnd", "progressEvery"))] + [
-        "tEnd=20", "progressEvery=0.05", *extra]
-    proc = _launch(args, out, log, "/20 (", 300)
+        "tEnd=8", "progressEvery=0.05", *extra]
+    proc = _launch(args, out, log, "/8 (", 300)
     os.kill(proc.pid, signal.SIGTERM)
     assert proc.wait(timeout=120) == 4, log.read_text()[-2000:]
     return out, args
@@ -125,7 +125,7 @@ def test_an_interrupted_run_resumes_after_its_folder_moved(tmp_path):
     res = chute(*args, f"out={tmp_path / 'b' / 'm.h5'}", "resume=1")
     assert res.returncode == 0, res.stdout[-1500:] + res.stderr[-1500:]
     assert "resumed from " + str(tmp_path / "b") in res.stdout
-    assert h5schema.read_run(tmp_path / "b" / "m.h5").attrs["t_reached"] == pytest.approx(20.0, abs=1e-3)
+    assert h5schema.read_run(tmp_path / "b" / "m.h5").attrs["t_reached"] == pytest.approx(8.0, abs=1e-3)
 
 
 def test_a_damaged_newest_checkpoint_falls_back_then_is_refused(tmp_path):

@@ -21,21 +21,17 @@ import pytest
 
 from lib.physics import cg, rheology
 from lib.run import h5schema
-from tests.conftest import run_yade
+from tests.conftest import SHORT_FLOW, run_yade
 
 pytestmark = pytest.mark.yade
 
-SHORT = dict(Sr=0, H=10, L=20, theta=21, kn=2e4, detectSteady=0, tEnd=160, tAvg=100,
-             sampleEvery=0.025, seed=2)
+SHORT = SHORT_FLOW              # the session's shared run (tests/conftest.py: short_flow)
 #: z-score (deviation over its error) beyond which the balance counts as broken
 Z = 3.0
 
 
-def test_short_flow_stress_carries_the_weight_and_would_catch_a_wrong_stress(tmp_path):
-    out = tmp_path / "short.h5"
-    res = run_yade("yade_scripts/chute.py", *[f"{k}={v}" for k, v in SHORT.items()], f"out={out}")
-    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
-    run = h5schema.read_run(out)
+def test_short_flow_stress_carries_the_weight_and_would_catch_a_wrong_stress(short_flow):
+    run = h5schema.read_run(short_flow)
     pr, theta = run.profiles, SHORT["theta"]
     h = run.attrs["H_measured"]
     inside = pr.edges[1:] <= h - 1                   # bins a grain diameter below the surface

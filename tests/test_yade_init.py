@@ -5,23 +5,21 @@ import pytest
 
 from lib.study import aggregate, catalogue
 from lib.run import h5schema
-from tests.conftest import run_yade
+from tests.conftest import SHORT_FLOW, run_yade
 
 pytestmark = pytest.mark.yade
 
-SOURCE = dict(Sr=0, H=10, L=20, theta=21, kn=2e4, detectSteady=0, tEnd=30, tAvg=10, sampleEvery=0.25, seed=2)
+#: the start state: the session's short steady flow at 21 deg (tests/conftest.py)
+SOURCE = SHORT_FLOW
 
 
 def args(d):
     return [f"{k}={v}" for k, v in d.items()]
 
 
-@pytest.fixture(scope="module")
-def source(tmp_path_factory):
-    out = tmp_path_factory.mktemp("init") / "source.h5"
-    res = run_yade("yade_scripts/chute.py", *args(SOURCE), f"out={out}")
-    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
-    return out
+@pytest.fixture
+def source(short_flow):
+    return short_flow
 
 
 def test_a_run_started_from_a_flow_goes_on_flowing(source, tmp_path):

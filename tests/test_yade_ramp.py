@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from lib.run import h5schema
-from tests.conftest import run_yade
+from tests.conftest import run_yade, run_yade_all
 
 pytestmark = pytest.mark.yade
 
@@ -33,17 +33,29 @@ def test_ramp_gives_one_point_per_window(source, tmp_path):
     assert np.all(np.abs(pts["mu_star"] - np.tan(np.radians(pts["theta"]))) < 0.15)
 
 
-@pytest.mark.parametrize("args, words", [
+BAD = [
     (["rate=-0.1", "thetaEnd=25"], ["direction"]),
     (["rate=0"], ["rate=0"]),
     (["rate=0.1", "windw=5"], ["unknown", "windw"]),
-])
-def test_bad_ramps_are_refused(source, tmp_path, args, words):
-    res = run_yade("yade_scripts/ramp.py", f"source={source}", *args, f"out={tmp_path / 'x.h5'}")
+]
+
+
+@pytest.fixture(scope="module")
+def bad_ramps(source, tmp_path_factory):
+    """[(out, CompletedProcess)] of every BAD case, run at once."""
+    outs = [tmp_path_factory.mktemp("bad") / "x.h5" for _ in BAD]
+    done = run_yade_all([("yade_scripts/ramp.py", f"source={source}", *args, f"out={out}")
+                         for (args, _), out in zip(BAD, outs)])
+    return list(zip(outs, done))
+
+
+@pytest.mark.parametrize("case", range(len(BAD)), ids=[" ".join(a) for a, _ in BAD])
+def test_bad_ramps_are_refused(bad_ramps, case):
+    out, res = bad_ramps[case]
     assert res.returncode == 2
-    for w in words:
+    for w in BAD[case][1]:
         assert w in res.stderr
-    assert not (tmp_path / "x.h5").exists()
+    assert not out.exists()
 
 
 def test_sigterm_keeps_the_windows_so_far(source, tmp_path):

@@ -85,13 +85,13 @@ def test_kill_and_resume_matches_uninterrupted_run(tmp_path):
 def test_sigterm_checkpoints_and_exits_4_then_resume_completes(tmp_path):
     out = tmp_path / "c.h5"
     args = [a for a in ARGS if not a.startswith(("ckptEvery", "tEnd", "progressEvery"))] + [
-        "ckptEvery=1e6", "tEnd=60", "progressEvery=0.05"]
+        "ckptEvery=1e6", "tEnd=12", "progressEvery=0.05"]        # a progress line each 0.6 t0
     log = open(tmp_path / "c.log", "w")
     proc = subprocess.Popen([YADE, "-n", "-j", "1", "-x", "yade_scripts/chute.py", *args,
                              f"out={out}"], cwd=ROOT, stdout=log, stderr=subprocess.STDOUT,
                             start_new_session=True)
     deadline = time.time() + 300
-    while "/60 (" not in (tmp_path / "c.log").read_text() and proc.poll() is None \
+    while "/12 (" not in (tmp_path / "c.log").read_text() and proc.poll() is None \
             and time.time() < deadline:                # the first progress line
         time.sleep(0.1)
     assert proc.poll() is None, (tmp_path / "c.log").read_text()[-2000:]
@@ -101,7 +101,7 @@ def test_sigterm_checkpoints_and_exits_4_then_resume_completes(tmp_path):
     assert "SIGTERM" in text and "resume=1 continues" in text
     assert not out.exists() and (tmp_path / "c.ckpt.npz").exists()
     t_stop = float(re.findall(r"checkpoint at t=([\d.]+)", text)[-1])
-    assert 2.9 <= t_stop < 60
+    assert 0.55 <= t_stop < 12                   # not before the first progress line
     res = run_yade("yade_scripts/chute.py", *args, f"out={out}", "resume=1")
     assert res.returncode == 0, res.stderr[-2000:]
     assert f"at t={t_stop:g}" in res.stdout or "resumed from" in res.stdout

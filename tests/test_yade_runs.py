@@ -8,7 +8,7 @@ import pytest
 
 from lib.run import h5schema
 from lib.physics import params, rheology, scene
-from tests.conftest import run_yade
+from tests.conftest import run_yade, run_yade_all
 
 pytestmark = pytest.mark.yade
 
@@ -28,16 +28,29 @@ def test_restitution_of_four_pair_kinds():
     assert float(lines["large-large"][1]) > e_ss       # heavier pairs: less relative damping
 
 
-@pytest.mark.parametrize("args, words", [
+BAD = [
     (["theta=60"], ["theta=60", "(0, 45)", "deg"]),
     (["thetta=20"], ["unknown parameter", "thetta"]),
     (["Sr=1.5"], ["Sr=1.5", "[0, 1)"]),
     (["detectSteady=0", "tAvg=50", "tEnd=10"], ["tAvg"]),
     (["e=0.1", "dtFrac=0.29"], ["dtFrac"]),
-])
-def test_bad_parameters_are_refused_before_building(tmp_path, args, words):
-    out = tmp_path / "r.h5"
-    res = run_yade("yade_scripts/chute.py", *args, f"out={out}")
+]
+
+
+@pytest.fixture(scope="module")
+def bad_runs(tmp_path_factory):
+    """{case index: (out, CompletedProcess)}: every BAD case, run at once."""
+    where = tmp_path_factory.mktemp("bad")
+    outs = [where / f"r{i}.h5" for i in range(len(BAD))]
+    done = run_yade_all([("yade_scripts/chute.py", *args, f"out={out}")
+                         for (args, _), out in zip(BAD, outs)])
+    return dict(enumerate(zip(outs, done)))
+
+
+@pytest.mark.parametrize("case", range(len(BAD)), ids=[" ".join(a) for a, _ in BAD])
+def test_bad_parameters_are_refused_before_building(bad_runs, case):
+    words = BAD[case][1]
+    out, res = bad_runs[case]
     assert res.returncode == 2, res.stdout[-1000:] + res.stderr[-1000:]
     for w in words:
         assert w in res.stderr
@@ -163,7 +176,8 @@ def test_a_second_process_on_the_same_result_is_refused(tmp_path):
         first.kill()
         first.wait()
     # once the first is gone (even killed), its lock is free again
-    short = [a for a in args if not a.startswith("tEnd=")] + ["tEnd=20", "overwrite=1"]
+    short = [a for a in args if not a.startswith(("tEnd=", "tAvg="))] + [
+        "tEnd=2", "tAvg=1", "overwrite=1"]
     third = run_yade("yade_scripts/chute.py", *short)
     assert third.returncode == 0, third.stdout[-2000:] + third.stderr[-2000:]
 
