@@ -176,8 +176,8 @@ def test_a_second_process_on_the_same_result_is_refused(tmp_path):
         first.kill()
         first.wait()
     # once the first is gone (even killed), its lock is free again
-    short = [a for a in args if not a.startswith(("tEnd=", "tAvg="))] + [
-        "tEnd=2", "tAvg=1", "overwrite=1"]
+    short = [a for a in args if not a.startswith(("tEnd=", "tAvg=", "sampleEvery="))] + [
+        "tEnd=2", "tAvg=1", "sampleEvery=0.05", "overwrite=1"]
     third = run_yade("yade_scripts/chute.py", *short)
     assert third.returncode == 0, third.stdout[-2000:] + third.stderr[-2000:]
 
