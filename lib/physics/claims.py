@@ -72,7 +72,7 @@ def _mostly_ordered(kind):
     return np.median(first[0]) < np.median(first[1]) < np.median(first[2])
 
 
-def weight_balance(pr, theta_deg, margin=5.0):
+def weight_balance(pr, theta_deg, margin=rheology.CENTRAL_MARGIN):
     """Claim (iv), eq. (3): (largest |P/P_weight - 1| over the central part
     (lib.physics.rheology.balance_bins), sum tau / sum P there, tan theta). P_weight is lib.physics.rheology.weight_load's: the weight of the centres on the
     stresses' own kernel (consistent fields), or rho g cos(theta) times the integral of nu above
@@ -86,7 +86,7 @@ def weight_balance(pr, theta_deg, margin=5.0):
     return dev, float(tau[central].sum() / p[central].sum()), float(np.tan(np.radians(theta_deg)))
 
 
-def shear_ratio(pr, dr, margin=5.0):
+def shear_ratio(pr, dr, margin=rheology.CENTRAL_MARGIN):
     """Claim (v): (the ratio of gamma_dot / sqrt(P) in the small-grain layer to that in the
     large-grain layer, the ratio of their mean D), central part only. Bagnold scaling
     gamma_dot d / sqrt(P) = const (I_D collapsing, eq. 6) makes the two equal, and both D_r
@@ -106,7 +106,7 @@ def shear_ratio(pr, dr, margin=5.0):
             float(np.mean(d[large]) / np.mean(d[small])))
 
 
-def basal_shear(pr, margin=5.0, base=3.0):
+def basal_shear(pr, margin=rheology.CENTRAL_MARGIN, base=3.0):
     """Claim (vi): the mean shear rate in the lowest ``base`` d_s over that of the central
     part: about 1.3 for a 30 d_s Bagnold layer (gamma_dot ~ sqrt(P)); the paper reports a
     strong rise near the bed, a sliding layer, for S_r >= 3/4 and D_r >= 4."""

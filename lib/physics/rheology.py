@@ -17,7 +17,13 @@ import numpy as np
 
 from lib.physics import stats
 
-__all__ = ["mean_diameter", "weight_above", "weight_load", "flow_height", "shear_rate", "pressure_shear",
+#: The central part's margin, in d_s: the bins margin <= y <= H - margin are the central part
+#: of a layer (:func:`central_part`). The paper keeps ``<I_D>`` over 5 <= y/d_s <= H - 5
+#: (section 3, after eq. 6) because I_D diverges in the top layer, where P tends to 0, and
+#: rises near the bed, where the grains are layered. Every ``margin`` default is this value.
+CENTRAL_MARGIN = 5.0
+
+__all__ = ["CENTRAL_MARGIN", "mean_diameter", "weight_above", "weight_load", "flow_height", "shear_rate", "pressure_shear",
            "inertial_number", "local_rheology", "FlowPoint", "central_part", "balance_bins", "flow_point",
            "block_points",
            "Collapse", "mono_inertial_at", "ratios_to_mono", "collapse", "Balance",
@@ -155,11 +161,12 @@ class FlowPoint:
     n_central: int
 
 
-def central_part(profiles, margin=5.0):
-    """The central part of a layer, the one rule every script uses: 5 <= y <= H - 5 (paper).
+def central_part(profiles, margin=CENTRAL_MARGIN):
+    """The central part of a layer, the one rule every script uses: margin <= y <= H - margin
+    with margin = :data:`CENTRAL_MARGIN` = 5 d_s (paper).
 
     Returns (H, nu_bulk, mask): H (d_s) and nu_bulk from :func:`flow_height`, mask (n,) bool of
-    the bins margin <= y <= H - margin (paper: margin = 5 d_s); layers thinner than 4 margins
+    the bins margin <= y <= H - margin; layers thinner than 4 margins
     (H < 20 d_s) keep their central half, H/4 <= y <= 3H/4. The mask is all False when there
     is no layer."""
     h, nu_bulk = flow_height(profiles.edges, profiles.nu)
@@ -170,7 +177,7 @@ def central_part(profiles, margin=5.0):
     return h, nu_bulk, central
 
 
-def balance_bins(profiles, margin=5.0):
+def balance_bins(profiles, margin=CENTRAL_MARGIN):
     """(n,) bool: the bins of :func:`central_part` where eq. (3) is checked bin by bin. With
     consistent fields (``profiles.weight``), those whose kernel clears the bed disks' centres
     (lib.physics.cg.clears_bed: there the balance is exact; a kernel reaching the bed also sees part of
@@ -192,7 +199,7 @@ def _central_means(y, central, dr, nu, nu_s, nu_l, vx, sigma):
                 D=np.mean(loc["D"][c]), nu=np.mean(nu[c]))
 
 
-def block_points(profiles, dr, margin=5.0):
+def block_points(profiles, dr, margin=CENTRAL_MARGIN):
     """The flow's summary block by block: {name: (n_blocks,) array} for I_D, mu, I, D and nu,
     each the mean over :func:`central_part` (of the whole window, so that every block averages
     the same bins) of one averaging block's profiles (``profiles.blocks``); None without
@@ -208,8 +215,8 @@ def block_points(profiles, dr, margin=5.0):
     return {k: np.array([q[k] for q in per], float) for k in per[0]}
 
 
-def flow_point(profiles, dr, margin=5.0) -> FlowPoint:
-    """Summarise a ``Profiles`` (see the module docstring); ``margin`` in d_s (paper: 5).
+def flow_point(profiles, dr, margin=CENTRAL_MARGIN) -> FlowPoint:
+    """Summarise a ``Profiles`` (see the module docstring); ``margin`` in d_s (:data:`CENTRAL_MARGIN`).
 
     Errors are block errors of :func:`block_points` times ``profiles.err_factor``
     (lib.physics.profiles.widen_errors: blocks shorter than the flow's correlation time understate
@@ -254,7 +261,7 @@ class Collapse:
     n: int
 
 
-def mono_inertial_at(mono, pressure, margin=5.0):
+def mono_inertial_at(mono, pressure, margin=CENTRAL_MARGIN):
     """The quasi-monodisperse I(y) of Profiles ``mono`` over its central part, interpolated
     (linearly) at ``pressure`` (rho g d_s, any shape): NaN outside its central pressures."""
     _, _, central = central_part(mono, margin)
@@ -273,7 +280,7 @@ def _ratios_to_mono(y, central, nu_s, nu_l, vx, sigma, dr, mono, margin):
     return d, r_i[use] * d, r_i[use]
 
 
-def ratios_to_mono(profiles, dr, mono, margin=5.0):
+def ratios_to_mono(profiles, dr, mono, margin=CENTRAL_MARGIN):
     """(D, I_D / I_mono, I / I_mono), (k,) arrays over the central bins that :func:`collapse`
     uses: the quasi-monodisperse I of ``mono`` taken at each bin's pressure
     (:func:`mono_inertial_at`); bins outside its pressures are left out."""
@@ -282,7 +289,7 @@ def ratios_to_mono(profiles, dr, mono, margin=5.0):
                            profiles.sigma, dr, mono, margin)
 
 
-def collapse(profiles, dr, mono, margin=5.0) -> Collapse:
+def collapse(profiles, dr, mono, margin=CENTRAL_MARGIN) -> Collapse:
     """Compare ``profiles`` (a mixture of size ratio ``dr``) with ``mono`` (Profiles of the
     quasi-monodisperse flow at the same slope) over the mixture's central part
     (:func:`central_part`); the quasi-monodisperse I is interpolated in P over its own central

@@ -67,7 +67,7 @@ def _diameter_profile(pr, dr):
     return d, stats.block_error(per) * pr.err_factor
 
 
-def compare(run, ref, margin=5.0):
+def compare(run, ref, margin=rheology.CENTRAL_MARGIN):
     """Deviations of h5schema.Run ``run`` from ``ref`` (same scene and bin edges; the
     profiles' common bins of the reference's central part are compared, ``margin`` in d_s as
     in lib.physics.rheology.central_part).
