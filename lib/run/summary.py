@@ -5,8 +5,9 @@ Every reader that needs a run's <I_D>, <mu*>, <v_x>, ... takes them from :func:`
 series). The names, units and meanings are ``lib.run.h5schema.SUMMARY``.
 
 Central-part values (I_D, I, mu_star, D_central, nu_bulk) are lib.physics.rheology.flow_point's:
-means over margin <= y <= H - margin (lib.physics.rheology.CENTRAL_MARGIN = 5 d_s, paper section 3). The surface velocity
-is v_x of the highest bin whose solid fraction is at least half the bulk one; the basal slip
+means over margin <= y <= H - margin (lib.physics.rheology.CENTRAL_MARGIN = 5 d_s, paper,
+section 3). The surface velocity is v_x of the highest bin whose solid fraction is at least
+half the bulk one; the basal slip
 is v_x of the lowest bin (0 <= y < binWidth: the grains touching the bed); y_large is the
 large grains' mass centre. Errors are block errors widened for the flow's correlation
 (lib.physics.profiles.widen_errors, lib.physics.stats.error_factor), then by the error model of
