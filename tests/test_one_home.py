@@ -6,6 +6,8 @@ import importlib
 import inspect
 import os
 
+import pytest
+
 from lib.physics import rheology
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -59,3 +61,34 @@ def test_no_margin_is_written_as_a_number():
     bad = [p for p, text in sources("lib", "analysis", "campaigns", "yade_scripts")
            if re.search(r"\bmargin\s*=\s*5(\.0*)?\b", text)]
     assert bad == []
+
+
+def test_claim_iv_is_the_momentum_balance():
+    """claims.weight_balance reads eq. (3) from rheology.momentum_balance over balance_bins."""
+    import dataclasses
+    from lib.physics import claims
+    from tests.test_analysis import bagnold_run
+    run, _ = bagnold_run(20)
+    pr = dataclasses.replace(run.profiles, sigma=run.profiles.sigma * 0.9)
+    bal = rheology.momentum_balance(pr, 20, rheology.balance_bins(pr))
+    assert claims.weight_balance(pr, 20) == (bal.rel_max, bal.mu, bal.tan_theta)
+    assert bal.rel_max == pytest.approx(0.1, abs=0.01)
+
+
+def test_check_run_prints_the_balance_and_the_summary_every_reader_sees(tmp_path, capsys):
+    """analysis/check_run.py has no balance or flow point of its own: it prints
+    rheology.momentum_balance and lib.run.summary.of (the error model applied)."""
+    from analysis import check_run
+    from lib.run import h5schema, summary
+    from tests.test_analysis import bagnold_run
+    run, _ = bagnold_run(20)
+    run.attrs.update(wall_time=1.0, steps=1, particle_steps_per_s=1.0)
+    h5schema.write_run(tmp_path / "r.h5", run)
+    assert check_run.main([str(tmp_path / "r.h5")]) in (None, 0)
+    out = capsys.readouterr().out
+    s = summary.of(h5schema.read_run(tmp_path / "r.h5"))
+    assert f"<I_D>={s['I_D']:.4f} +- {s['I_D_err']:.4f}" in out
+    bal = rheology.momentum_balance(run.profiles, 20, rheology.balance_bins(run.profiles))
+    assert f"sum tau / sum P over the bulk = {bal.mu:.4f} +- {bal.mu_err:.4f}" in out
+    text = open(os.path.join(ROOT, "analysis", "check_run.py")).read()
+    assert "flow_point(" not in text and "weight_balance(" not in text

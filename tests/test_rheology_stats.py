@@ -84,6 +84,10 @@ def test_momentum_balance_of_an_exact_layer_and_of_its_sign_error():
     assert bal.dP == pytest.approx(0.0, abs=1e-12) and bal.dtau == pytest.approx(0.0, abs=1e-12)
     assert bal.dP_err > 0 and bal.n == 25
     assert bal.tau_w / bal.P_w == pytest.approx(np.tan(np.radians(20.0)))
+    assert bal.mu == pytest.approx(bal.tan_theta, rel=1e-9) and bal.mu_err >= 0
+    assert bal.rel_max < 1e-9 and len(bal.rel) == 25
+    none = rheology.momentum_balance(pr, 20.0, np.zeros(len(pr.y), bool))
+    assert none.n == 0 and np.isnan(none.rel_max) and np.isnan(none.mu)
     flipped = pr.sigma * np.array([[1, -1], [-1, 1]])          # tau = +sigma_xy: the sign error
     bad = rheology.momentum_balance(pr, 20.0, mask, sigma=flipped)
     assert bad.dtau == pytest.approx(-2 * bal.tau_w) and bad.dP == pytest.approx(0.0, abs=1e-12)

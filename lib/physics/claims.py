@@ -74,16 +74,13 @@ def _mostly_ordered(kind):
 
 def weight_balance(pr, theta_deg, margin=rheology.CENTRAL_MARGIN):
     """Claim (iv), eq. (3): (largest |P/P_weight - 1| over the central part
-    (lib.physics.rheology.balance_bins), sum tau / sum P there, tan theta). P_weight is lib.physics.rheology.weight_load's: the weight of the centres on the
-    stresses' own kernel (consistent fields), or rho g cos(theta) times the integral of nu above
-    (results recorded without them)."""
-    central = rheology.balance_bins(pr, margin)
-    p, tau = rheology.pressure_shear(pr.sigma)
-    pw, _ = rheology.weight_load(pr, theta_deg)
-    if not central.any():
-        return float("nan"), float("nan"), float(np.tan(np.radians(theta_deg)))
-    dev = float(np.max(np.abs(p[central] / pw[central] - 1)))
-    return dev, float(tau[central].sum() / p[central].sum()), float(np.tan(np.radians(theta_deg)))
+    (lib.physics.rheology.balance_bins), sum tau / sum P there, tan theta), read from
+    lib.physics.rheology.momentum_balance, the one reading of eq. (3). P_weight is
+    lib.physics.rheology.weight_load's: the weight of the centres on the stresses' own kernel
+    (consistent fields), or rho g cos(theta) times the integral of nu above (results recorded
+    without them)."""
+    b = rheology.momentum_balance(pr, theta_deg, rheology.balance_bins(pr, margin))
+    return b.rel_max, b.mu, b.tan_theta
 
 
 def shear_ratio(pr, dr, margin=rheology.CENTRAL_MARGIN):

@@ -327,12 +327,18 @@ def collapse(profiles, dr, mono, margin=CENTRAL_MARGIN) -> Collapse:
 
 @dataclasses.dataclass(frozen=True)
 class Balance:
-    """Momentum balance of a steady uniform layer (eq. 3) over a set of bins, rho g d_s.
+    """Momentum balance of a steady uniform layer (eq. 3) over a set of bins, rho g d_s: the one
+    reading of eq. (3) (claim iv, lib.physics.claims.weight_balance, and analysis/check_run.py
+    take theirs from :func:`momentum_balance`).
 
     dP, dtau: means over the bins of P(y) - P_w(y) and tau(y) - tau_w(y), (P_w, tau_w) the
     weight of the material above (:func:`weight_load`); 0 in a steady uniform flow.
     dP_err, dtau_err: their block errors times ``profiles.err_factor`` (NaN without blocks).
     P_w, tau_w: the means of the weight over the same bins (the scale); n: the bins.
+    rel: (n,) P(y) / P_w(y) - 1 on the bins, bed up; rel_max: the largest |rel| (claim iv).
+    mu, mu_err: sum tau / sum P over the bins, its block error likewise; tan_theta: what mu
+    balances (eq. 3: tau / P = tan theta in a steady uniform layer).
+    All NaN (rel empty) when there are no bins.
     """
 
     dP: float
@@ -342,30 +348,46 @@ class Balance:
     P_w: float
     tau_w: float
     n: int
+    rel: np.ndarray
+    rel_max: float
+    mu: float
+    mu_err: float
+    tan_theta: float
 
 
 def momentum_balance(profiles, theta_deg, mask, sigma=None) -> Balance:
-    """:class:`Balance` of ``profiles`` on a slope of ``theta_deg`` over the bins ``mask`` (n,).
+    """:class:`Balance` of ``profiles`` on a slope of ``theta_deg`` over the bins ``mask`` (n,)
+    (the claims use :func:`balance_bins`).
 
     ``sigma`` (n, 2, 2), default ``profiles.sigma``, is the stress profile checked; each block's
     stress is shifted by ``sigma - profiles.sigma``, so that a part of the stress (the contact
     part alone, say) is judged with the errors of the whole.
     """
     mask = np.asarray(mask, bool)
+    tan_theta = float(np.tan(np.radians(theta_deg)))
+    if not mask.any():
+        nan = float("nan")
+        return Balance(dP=nan, dP_err=nan, dtau=nan, dtau_err=nan, P_w=nan, tau_w=nan, n=0,
+                       rel=np.zeros(0), rel_max=nan, mu=nan, mu_err=nan, tan_theta=tan_theta)
     shift = 0.0 if sigma is None else np.asarray(sigma, float) - profiles.sigma
 
     def deviation(block, sig):
         p, tau = pressure_shear(sig)
         p_w, tau_w = weight_load(profiles, theta_deg, block)
-        return np.mean((p - p_w)[mask]), np.mean((tau - tau_w)[mask])
+        return (np.mean((p - p_w)[mask]), np.mean((tau - tau_w)[mask]),
+                np.sum(tau[mask]) / np.sum(p[mask]))
 
-    d_p, d_tau = deviation(None, profiles.sigma + shift)
-    err = (np.nan, np.nan)
+    d_p, d_tau, mu = deviation(None, profiles.sigma + shift)
+    err = (np.nan, np.nan, np.nan)
     b = profiles.blocks
     if b is not None and len(b["nu"]) >= 2:
         per = [deviation(i, b["sigma"][i] + shift) for i in range(len(b["nu"]))]
         err = stats.block_error(per) * profiles.err_factor
+    p, _ = pressure_shear(profiles.sigma + shift)
     p_w, tau_w = weight_load(profiles, theta_deg)
+    rel = p[mask] / p_w[mask] - 1
     return Balance(dP=float(d_p), dP_err=float(err[0]), dtau=float(d_tau),
                    dtau_err=float(err[1]), P_w=float(np.mean(p_w[mask])),
-                   tau_w=float(np.mean(tau_w[mask])), n=int(mask.sum()))
+                   tau_w=float(np.mean(tau_w[mask])), n=int(mask.sum()), rel=rel,
+                   rel_max=float(np.max(np.abs(rel))), mu=float(mu), mu_err=float(err[2]),
+                   tan_theta=tan_theta)
