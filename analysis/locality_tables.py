@@ -194,7 +194,7 @@ def figure(pts, path):
     plt.close(fig)
 
 
-def claims_rows(runs, theta=17.0, height=30.0):
+def claims_rows(runs, theta=params.THETA0, height=30.0):
     """Markdown: claims (iii), (iv) and (vii) of the paper re-stated with the consistent fields,
     from the consistent results of ``runs`` at ``theta`` (deg) and ``height`` (d_s), per
     mixture the one averaged over the most samples:

@@ -44,7 +44,7 @@ import numpy as np  # noqa: E402
 
 from analysis import friction_law  # noqa: E402
 from lib.study import aggregate, catalogue, csvtable, frictionmethods  # noqa: E402
-from lib.physics import errors, friction, rheology  # noqa: E402
+from lib.physics import errors, friction, params, rheology  # noqa: E402
 from lib.run import inputs, summary  # noqa: E402
 
 #: input files that could not be read (reported on stderr; main exits 1)
@@ -446,7 +446,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("dirs", nargs="+", help="directories (or files) with .h5 results")
     ap.add_argument("--out", required=True)
-    ap.add_argument("--theta", type=float, default=17.0, help="slope of Figs. 2b and 3a (deg)")
+    ap.add_argument("--theta", type=float, default=params.THETA0, help="slope of Figs. 2b and 3a (deg)")
     a = ap.parse_args(argv)
     os.makedirs(a.out, exist_ok=True)
     files = find_files(a.dirs)

@@ -48,7 +48,7 @@ CELL_RESULTS = os.path.join(ROOT, "campaigns", "results", "cell")
 HEIGHTS_RESULTS = os.path.join(ROOT, "campaigns", "results", "heights")
 #: the paper's mixtures (section 2): D_r x S_r
 PAPER_DR, PAPER_SR = (2, 3, 4, 6, 8), (0.25, 0.5, 0.75)
-THETA = 17.0
+THETA = params.THETA0        #: deg, the slope of the profiles and Figs. 2b, 3a
 #: the budget for the whole paper (the mixtures' profiles and every law), core-hours
 PAPER_TARGET_CORE_HOURS = 6.0
 #: the cost table's parts that are the paper itself (not comparisons, replicas, other starts)
@@ -256,7 +256,7 @@ def claims_table(by_key, fits=None, all_runs=None):
                     f"{pm(c_dr, e_dr)}, c_Sr = {pm(c_sr, e_sr)} | {verdict} |")
     starts = two_starts(all_runs or [])
     row("(ix) the segregated state does not depend on the initial configuration",
-        "each other start of a mixture (same seed, θ = 17°) against the campaign's graded "
+        f"each other start of a mixture (same seed, θ = {THETA:g}°) against the campaign's graded "
         "start: differences in combined honest σ of ⟨I_𝒟⟩, central 𝒟, the large grains' y "
         "(the same state: all within 2σ)",
         [f"{name(k)} {st}: " + ", ".join(f"{z:+.1f}σ" for z in zs) for (k, st), zs in starts.items()],
@@ -301,7 +301,7 @@ def halves_table(runs):
                      f"{s1['t_from']:.0f}–{s2['t_to']:.0f} | "
                      + " | ".join(f"{z[q]:+.1f}" for q in HALVES) + " |")
     if not pooled:
-        return "No steady mixture run at 17° yet."
+        return f"No steady mixture run at {THETA:g}° yet."
     lines += ["", "| group | quantity | runs | Σz²/n | 95 % upper bound |", "|---|---|---|---|---|"]
     for (group, q), zs in sorted(pooled.items()):
         n = len(zs)
@@ -506,7 +506,7 @@ def cost_table(runs, ramps):
             part = ("friction laws: to the targets, runs below the start and extensions "
                     "(campaigns/friction --to-targets)")
         elif a.get("init") and not catalogue.is_continuation(a):
-            part = "friction laws: method c steady runs from a 17° state"
+            part = f"friction laws: method c steady runs from a {THETA:g}° state"
         elif not a.get("init") and not catalogue.is_own_start(a):
             part = "claim (ix): other starts of a mixture (campaigns/starts.table)"
         elif a.get("init") or a["seed"] == lowest[(friction_law.mixture(a), a["theta"])]:

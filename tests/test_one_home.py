@@ -44,13 +44,23 @@ def test_every_central_margin_default_is_the_constant():
     assert len(found) >= 10 and "lib.physics.rheology.central_part" in found
 
 
+def _is_python(path):
+    if path.endswith(".py"):
+        return True
+    with open(path, "rb") as f:
+        first = f.readline()
+    return first.startswith(b"#!") and b"python" in first
+
+
 def sources(*folders):
-    """(path relative to the root, text) of every Python file under ``folders``."""
+    """(path relative to the root, text) of every Python file under ``folders`` (the
+    campaign commands included: scripts without a suffix), committed results left out."""
     out = []
     for folder in folders:
-        for dirpath, _, names in os.walk(os.path.join(ROOT, folder)):
-            out += [(os.path.relpath(os.path.join(dirpath, n), ROOT),
-                     open(os.path.join(dirpath, n)).read()) for n in sorted(names) if n.endswith(".py")]
+        for dirpath, dirs, names in os.walk(os.path.join(ROOT, folder)):
+            dirs[:] = [d for d in dirs if d not in ("results", "__pycache__")]
+            paths = [os.path.join(dirpath, n) for n in sorted(names)]
+            out += [(os.path.relpath(p, ROOT), open(p).read()) for p in paths if _is_python(p)]
     return out
 
 
@@ -92,3 +102,38 @@ def test_check_run_prints_the_balance_and_the_summary_every_reader_sees(tmp_path
     assert f"sum tau / sum P over the bulk = {bal.mu:.4f} +- {bal.mu_err:.4f}" in out
     text = open(os.path.join(ROOT, "analysis", "check_run.py")).read()
     assert "flow_point(" not in text and "weight_balance(" not in text
+
+
+def test_the_reference_slope_is_params_theta0():
+    """17 deg is written once, lib.physics.params.THETA0: theta's default, the docs' slope,
+    the figures' and the consistent claims' defaults, and slurm's final step take it."""
+    import re
+    from analysis import locality_tables, study_docs
+    from lib.physics import params
+    from lib.study import frictionmethods
+    assert params.THETA0 == 17.0 and params.defaults()["theta"] == params.THETA0
+    assert study_docs.THETA is params.THETA0
+    assert inspect.signature(locality_tables.claims_rows).parameters["theta"].default is params.THETA0
+    assert not hasattr(frictionmethods, "THETA0")           # no alias: one name
+    bad = [(p, m.group(0)) for p, text in sources("lib", "analysis", "campaigns", "yade_scripts")
+           for m in re.finditer(r"(default=|THETA0?\s*=\s*|\"theta\",\s*)17(\.0)?\b", text)
+           if not p.endswith(os.path.join("physics", "params.py"))]
+    assert bad == []
+
+
+def test_the_ramp_is_defined_once_in_params():
+    """The study's ramp (0.001 deg/t0 up to 23 deg, 20 t0 windows) is RAMP_SPEC's defaults,
+    lib.physics.params.RAMP_RATE and RAMP_TO: friction method a and the commands that plan
+    ramps take it from there, none writes it as a number."""
+    import re
+    from lib.physics import params
+    from lib.study import frictionmethods
+    d = params.ramp_defaults()
+    assert d["rate"] is params.RAMP_RATE == 0.001 and d["thetaEnd"] is params.RAMP_TO == 23.0
+    assert frictionmethods.RATE_SLOW is params.RAMP_RATE
+    pattern = re.compile(r"--(ramp-)?(rate|to|window)\",\s*type=float,\s*default=\d")
+    bad = [(p, m.group(0)) for p, text in sources("lib", "analysis", "campaigns", "yade_scripts")
+           for m in pattern.finditer(text)]
+    assert bad == []
+    text = open(os.path.join(ROOT, "campaigns", "ramps")).read()
+    assert "default=params.RAMP_RATE" in text and "default=params.RAMP_TO" in text

@@ -50,6 +50,7 @@ import subprocess
 import time
 
 from lib.campaigns import batch
+from lib.physics import params
 from lib.run.runcontrol import STOP_MARK
 from lib.study import cost
 
@@ -762,7 +763,7 @@ def plan(*, root, out, stamp, pending, all_names, time_s, lead_s, array_limit=No
         def render_final(ids):
             d = ("afterany:" + ":".join(ids[k] for k in deps)) if deps else None
             return final_script(root=root, out=out, dependency=d, time_s=final_time_s,
-                                theta=float((ramps or {}).get("theta", 17.0)), **common)
+                                theta=float((ramps or {}).get("theta", params.THETA0)), **common)
         steps.append(("final", os.path.join(sdir, f"{stamp}-final.sbatch"), render_final, deps))
     return jobs_table, steps
 

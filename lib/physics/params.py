@@ -21,7 +21,7 @@ import os
 
 __all__ = ["Param", "SPEC", "ParamError", "defaults", "parse_cli", "validate", "markdown_table",
            "default_out", "mixture_name", "check_init", "main_job_start", "GRAIN_DEFINING", "RAMP_SPEC",
-           "validate_ramp", "THETA0", "ROLES", "check_every", "same_result_path", "differing_params"]
+           "validate_ramp", "ramp_defaults", "THETA0", "RAMP_RATE", "RAMP_TO", "ROLES", "check_every", "same_result_path", "differing_params"]
 
 
 class ParamError(ValueError):
@@ -31,6 +31,15 @@ class ParamError(ValueError):
 #: deg, the reference slope: the campaign's profile runs, and the start of every friction law
 #: (lib.study.frictionmethods: method c's law runs go up from its steady state)
 THETA0 = 17.0
+
+#: deg/t0, deg: the study's theta ramp (the paper's Fig. 3b method) from THETA0 up to RAMP_TO at
+#: RAMP_RATE, the defaults of yade_scripts/ramp.py (RAMP_SPEC) and of every command that plans
+#: one (campaigns/ramps, estimate --ramps, run --with-ramps), and friction-law method a's rate
+#: (lib.study.frictionmethods.RATE_SLOW). A faster ramp lags behind its slope by about
+#: rate x 150 t0 (0.75 deg at 0.005 deg/t0 on the H = 30 layer); at 0.001 deg/t0 the ramp
+#: agrees with the steady runs at 20-22 deg within 1.6 sigma (docs/method.md, theta ramps).
+RAMP_RATE = 0.001
+RAMP_TO = 23.0
 
 #: role -> what a result of that role is: the vocabulary of the ``role`` parameter, which a
 #: planner gives each job (lib.study.catalogue reads it back, or infers it for older results)
@@ -175,8 +184,8 @@ SPEC: tuple[Param, ...] = (
 RAMP_SPEC: tuple[Param, ...] = (
     Param("source", "", "path", None, None, "complete chute result (.h5) whose final configuration (/final; schema 1: its .final.yade.gz) is the start",
           kind=str),
-    Param("rate", 0.01, "deg/t0", -1.0, 1.0, "d theta / dt of the ramp (sign sets the direction)"),
-    Param("thetaEnd", 25.0, "deg", 0.0, 45.0, "slope angle at which the ramp stops", lo_open=True,
+    Param("rate", RAMP_RATE, "deg/t0", -1.0, 1.0, "d theta / dt of the ramp (sign sets the direction)"),
+    Param("thetaEnd", RAMP_TO, "deg", 0.0, 45.0, "slope angle at which the ramp stops", lo_open=True,
           hi_open=True),
     Param("window", 20.0, "t0", 0.0, None, "averaging window of one (I_D, mu*) point", lo_open=True),
     Param("nBlocks", 4, "1", 2, 100, "blocks per window for the point's errors", kind=int),
@@ -218,6 +227,13 @@ def _checked(values, spec):
     if unknown:
         raise ParamError(f"unknown parameter(s) {', '.join(unknown)}; known: {', '.join(names)}")
     return {s.name: s.check(values.get(s.name, s.default)) for s in spec}
+
+
+def ramp_defaults(overrides: dict | None = None) -> dict:
+    """Every :data:`RAMP_SPEC` parameter at its default, updated by ``overrides``."""
+    d = {p.name: p.default for p in RAMP_SPEC}
+    d.update(overrides or {})
+    return d
 
 
 def validate_ramp(values: dict) -> dict:

@@ -2,9 +2,9 @@
 belongs to which.
 
 All three start from a committed steady flow of the mixture at the campaign's slope
-``THETA0`` (its final configuration, ``init=``/``source=``) and span the same slopes up to
-``THETA_TOP``, or, for a mixture that does not flow steadily there, up to the highest slope
-where it does (:func:`law_slopes`):
+``THETA0`` (lib.physics.params; its final configuration, ``init=``/``source=``) and span the
+same slopes up to ``THETA_TOP``, or, for a mixture that does not flow steadily there, up to the
+highest slope where it does (:func:`law_slopes`):
 
 - ``a`` the paper's slow upward ramp (``RATE_SLOW`` deg/t0): one point per 20 t0 window;
   quasi-steady only if the layer relaxes faster than the slope changes;
@@ -35,17 +35,16 @@ import os
 
 from lib.physics import params
 
-__all__ = ["THETA0", "THETA_TOP", "SLOPES", "RATE_SLOW", "RATE_FAST", "STEADY_STOP",
+__all__ = ["THETA_TOP", "SLOPES", "RATE_SLOW", "RATE_FAST", "STEADY_STOP",
            "CONTINUE_SPAN", "BELOW", "EXTEND_STEP", "EXTEND_SUFFIX", "TO_TARGETS", "CAMPAIGN", "TARGET", "STEADY",
            "UNSTEADY", "LOST", "METHODS", "Job", "law_slopes", "continuation", "law_run", "below",
            "plan", "plan_folder",
            "target_factor", "extension", "extensions", "is_start_slope", "ramp_name",
            "method_of", "marginal_cost", "meets", "choose"]
 
-THETA0 = params.THETA0      #: deg, the campaign's slope: every method starts from its steady state
 THETA_TOP = 21.0            #: deg, the top of the measured range (I_D from ~0.04 to ~0.15)
 SLOPES = (19.0, 21.0)       #: deg, method c's steady runs besides THETA0
-RATE_SLOW = 0.001           #: deg/t0, method a (the paper's ramp, 4000 t0 over 4 deg)
+RATE_SLOW = params.RAMP_RATE  #: deg/t0, method a: the study's ramp (4000 t0 over 4 deg)
 RATE_FAST = 0.005           #: deg/t0, method b (800 t0 per leg)
 #: method c's stop: 3 % on <I_D> or 1500 t0 (from a steady neighbour the relaxation takes
 #: ~150 t0; mixtures with few large grains do not reach 2 % in 3000 t0: docs/study.md)
@@ -77,9 +76,9 @@ STEADY, UNSTEADY, LOST = "steady", "unsteady", "lost"
 TARGET = {"phi_err": 0.005, "b_err": 0.08}
 
 #: what each method is; "top": THETA_TOP, or the highest slope where the mixture flows steadily
-METHODS = {"a": f"slow ramp {THETA0:g} deg -> top at {RATE_SLOW:g} deg/t0",
-           "b": f"up-down ramp pair {THETA0:g} deg <-> top at {RATE_FAST:g} deg/t0",
-           "c": f"steady runs at {THETA0:g} deg and {', '.join(f'{s:g}' for s in SLOPES)} deg up to "
+METHODS = {"a": f"slow ramp {params.THETA0:g} deg -> top at {RATE_SLOW:g} deg/t0",
+           "b": f"up-down ramp pair {params.THETA0:g} deg <-> top at {RATE_FAST:g} deg/t0",
+           "c": f"steady runs at {params.THETA0:g} deg and {', '.join(f'{s:g}' for s in SLOPES)} deg up to "
                 f"the top (3 % or 1500 t0)"}
 
 
@@ -100,7 +99,7 @@ class Job:
 def is_start_slope(theta):
     """True for a slope a mixture's profile run and friction law start from: THETA0, or, for a
     mixture that stops there, a higher slope below SLOPES where it flows (deg)."""
-    return THETA0 - 1e-6 <= float(theta) < min(SLOPES) - 1e-6
+    return params.THETA0 - 1e-6 <= float(theta) < min(SLOPES) - 1e-6
 
 
 def ramp_name(source, rate, theta_end):
@@ -196,7 +195,7 @@ def plan(source, source_params, run_name, methods="abc", outcome=lambda name: No
     start = float(source_params["theta"])
     if not is_start_slope(start):
         raise ValueError(f"source {source} is at theta={start:g} deg: the methods start at "
-                         f"{THETA0:g} deg, or at the lowest slope below {min(SLOPES):g} where the "
+                         f"{params.THETA0:g} deg, or at the lowest slope below {min(SLOPES):g} where the "
                          f"mixture flows")
     src_name = os.path.basename(source)
     folder = os.path.dirname(source)
@@ -318,7 +317,7 @@ def marginal_cost(method, spent):
     one; shared with c when both are measured).
     """
     steady = spent.get("c", [])
-    start = min((e[0] for e in steady), default=THETA0)
+    start = min((e[0] for e in steady), default=params.THETA0)
     if method == "c":
         mine = [e for e in steady + list(spent.get(LOST, [])) if e[0] > start + 1e-6]
         mine += list(spent.get(TO_TARGETS, []))
