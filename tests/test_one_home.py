@@ -137,3 +137,26 @@ def test_the_ramp_is_defined_once_in_params():
     assert bad == []
     text = open(os.path.join(ROOT, "campaigns", "ramps")).read()
     assert "default=params.RAMP_RATE" in text and "default=params.RAMP_TO" in text
+
+
+def test_the_product_never_speaks_of_its_development():
+    """No 'issue' or 'session' in code, docs, tables or generated text: docs/history (the
+    notebook), the tests and the committed results aside. A resumed run's stretch of wall time
+    is 'since its last start'; the ``wall_session`` names stay (checkpoints store them)."""
+    import re
+    word = re.compile(r"\b(issue|session)s?\b", re.IGNORECASE)
+    skip = {os.path.join("docs", "history"), "tests", os.path.join("campaigns", "results"),
+            ".git", "__pycache__", ".pytest_cache"}
+    found = []
+    for dirpath, dirs, names in os.walk(ROOT):
+        rel = os.path.relpath(dirpath, ROOT)
+        dirs[:] = [d for d in dirs if os.path.normpath(os.path.join(rel, d)) not in skip
+                   and d not in skip]
+        for n in names:
+            path = os.path.join(dirpath, n)
+            try:
+                text = open(path, encoding="utf-8").read()
+            except (UnicodeDecodeError, OSError):
+                continue                                   # figures, HDF5: no prose
+            found += [f"{os.path.relpath(path, ROOT)}: {m.group(0)}" for m in word.finditer(text)]
+    assert found == []

@@ -64,7 +64,7 @@ class Chute:
         self.frames = FrameRecorder(p["framesEvery"], p["sampleEvery"])   # none if 0
         self.policy = RunPolicy(p)
         self.failure = None
-        self.wall_before = 0.0          # wall time of earlier sessions (resumed runs)
+        self.wall_before = 0.0          # wall time before the last start (a resumed run)
         self.wall_session, self.steps_session = 0.0, 0
         self.interrupted = None         # name of the signal that asked the run to stop
         self.finished = False           # tEnd or the precision reached (a signal then changes nothing)
@@ -156,7 +156,8 @@ class Chute:
 
     def save(self, ckpts, wall, finished=None):
         """Checkpoint: the scene, then the sidecar naming it; ``finished`` (dict: status and
-        this session's wall time and steps) marks the end of the run, ready to be written."""
+        the wall time and steps since the last start) marks the end of the run, ready to be
+        written."""
         name = ckpts.scene_name(O.iter, finished=bool(finished))
         info = dict(p=self.p, meta=self.meta, cell=self.cell.__dict__, wall=wall, iter=O.iter,
                     t=O.time, scene=name, finished=finished, **self.policy.state())

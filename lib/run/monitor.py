@@ -78,7 +78,7 @@ def _duration(seconds):
 
 
 def eta_text(t, t_end, wall, t_start, t_stop=None, cap=False):
-    """The ETA of a progress line: the wall time left at this session's rate, with what it
+    """The ETA of a progress line: the wall time left at the rate since the run's last start, with what it
     aims at: ``(tEnd)``, the run's fixed end; ``(cap)``, tEnd as a bound when the run stops on
     its precision rule (``cap``); and, before it, ``(precision)`` for ``t_stop`` (t0), the
     end the rule leads to (lib.run.runpolicy.RunPolicy.expected_end), once it is known:
@@ -98,7 +98,7 @@ def progress_line(t, t_end, wall, t_start, vx_mean, max_overlap, t_stop=None, ca
     """One progress line: simulated time, % done (of tEnd), wall time, ETA (:func:`eta_text`),
     mean v_x, max overlap.
 
-    ``t_start`` is the simulated time at which this session's wall clock started (resumed runs);
+    ``t_start`` is the simulated time at the run's last start, where ``wall`` began (resumed runs);
     ``t_stop`` (t0) the expected end of a run that stops on its precision rule, ``cap`` whether
     tEnd is only its bound.
     """

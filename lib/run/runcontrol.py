@@ -7,7 +7,7 @@
   ``release_lock`` removes the file on every ordinary exit, refusals included; a holder checks
   after locking that the path still names the file it locked, so removing it cannot let two
   processes in.
-- ``stop_on_signal``: SIGTERM or SIGINT (kill, Ctrl-C, the end of a session) set a flag and
+- ``stop_on_signal``: SIGTERM or SIGINT (kill, Ctrl-C, a sitting's deadline, a SLURM time limit) set a flag and
   (``on_stop``) pause the simulation, so that the run saves what it has and exits within
   seconds whatever its chunk length (Python runs a handler only while Python runs: chute.py
   waits for each chunk in short sleeps); a second signal kills at once.

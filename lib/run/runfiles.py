@@ -368,8 +368,9 @@ def resume_conflicts(saved, p, t_now):
 # --- 3. the result
 @dataclasses.dataclass(frozen=True)
 class Clock:
-    """Where a run is: simulated time ``t`` (t0), ``steps`` done, wall time of all sessions
-    ``wall`` (s), and of this session's simulation ``wall_session`` (s) and ``steps_session``."""
+    """Where a run is: simulated time ``t`` (t0), ``steps`` done, wall time from its first
+    start ``wall`` (s), and since its last start (a resume from a checkpoint, or the first)
+    ``wall_session`` (s) and ``steps_session`` (names kept: checkpoints store them)."""
 
     t: float
     steps: int

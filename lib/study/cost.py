@@ -60,7 +60,7 @@ _CALIBRATED = {}
 def calibrated_rate(folder=COMMITTED):
     """Particle-steps per second of one core that the runs in ``folder`` actually reached:
     :func:`measured_rate` of the ``particle_steps_per_s`` attribute (grains x time steps / wall
-    s of a run's last session, lib.run.runfiles) of every complete chute result there (the
+    s since a run's last start, lib.run.runfiles) of every complete chute result there (the
     committed results by default: 82 runs, median 2.35e6, against the unloaded 3.0e6 of
     :data:`RATE`: they ran two at a time on a 2-core machine doing other work). :data:`RATE`
     if the folder has none. Read once per folder and process."""
