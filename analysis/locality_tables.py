@@ -17,7 +17,7 @@ import numpy as np  # noqa: E402
 
 from analysis.markdown import pm  # noqa: E402
 from lib.study import aggregate, catalogue  # noqa: E402
-from lib.physics import cg, claims, locality, params, rheology, stats  # noqa: E402
+from lib.physics import cg, claims, locality, params, rheology  # noqa: E402
 from lib.run import summary  # noqa: E402
 
 __all__ = ["WIDTHS", "consistent_runs", "points", "balance_table", "width_table",
@@ -46,20 +46,14 @@ def balance(pr, theta):
     """Over the central bins where the balance is checked (lib.physics.rheology.balance_bins):
     (largest |P/P_w - 1|, median block error of
     P/P_w - 1, largest |P - P_w| in its block errors, bins left out) of profiles ``pr``
-    (lib.physics.rheology.weight_load's P_w)."""
+    (lib.physics.rheology.momentum_balance, weight_load's P_w)."""
     _, _, central = rheology.central_part(pr)
     c = rheology.balance_bins(pr)
-    p, _ = rheology.pressure_shear(pr.sigma)
-    pw, _ = rheology.weight_load(pr, theta)
     if not c.any():
         return math.nan, math.nan, math.nan, int(central.sum())
-    n_b = len(pr.blocks["nu"])
-    d = np.array([rheology.pressure_shear(pr.blocks["sigma"][i])[0]
-                  - rheology.weight_load(pr, theta, i)[0] for i in range(n_b)])
-    err = stats.block_error(list(d)) * pr.err_factor
-    rel = p[c] / pw[c] - 1
-    return (float(np.max(np.abs(rel))), float(np.median(err[c] / pw[c])),
-            float(np.max(np.abs((p - pw)[c] / err[c]))), int((central & ~c).sum()))
+    b = rheology.momentum_balance(pr, theta, c)
+    return (b.rel_max, float(np.median(b.rel_err)),
+            float(np.max(np.abs(b.rel / b.rel_err))), int((central & ~c).sum()))
 
 
 def balance_table(runs):

@@ -6,6 +6,7 @@ import importlib
 import inspect
 import os
 
+import numpy as np
 import pytest
 
 from lib.physics import rheology
@@ -102,6 +103,22 @@ def test_check_run_prints_the_balance_and_the_summary_every_reader_sees(tmp_path
     assert f"sum tau / sum P over the bulk = {bal.mu:.4f} +- {bal.mu_err:.4f}" in out
     text = open(os.path.join(ROOT, "analysis", "check_run.py")).read()
     assert "flow_point(" not in text and "weight_balance(" not in text
+
+
+def test_no_reader_divides_by_the_weight_itself():
+    """P / P_w - 1 and its block errors are rheology.momentum_balance's (rel, rel_err): the
+    consistent fields' balance table (analysis/locality_tables.balance) reads them too."""
+    import re
+    from analysis import locality_tables
+    from tests.test_analysis import bagnold_run
+    bad = [p for p, text in sources("lib", "analysis", "campaigns")
+           if not p.endswith(os.path.join("physics", "rheology.py"))
+           and re.search(r"/\s*p_?w\b", text)]
+    assert bad == []
+    pr = bagnold_run(20)[0].profiles
+    bal = rheology.momentum_balance(pr, 20, rheology.balance_bins(pr))
+    dev, err, z, _ = locality_tables.balance(pr, 20)
+    assert dev == bal.rel_max and err == pytest.approx(np.median(bal.rel_err))
 
 
 def test_the_reference_slope_is_params_theta0():

@@ -335,7 +335,8 @@ class Balance:
     weight of the material above (:func:`weight_load`); 0 in a steady uniform flow.
     dP_err, dtau_err: their block errors times ``profiles.err_factor`` (NaN without blocks).
     P_w, tau_w: the means of the weight over the same bins (the scale); n: the bins.
-    rel: (n,) P(y) / P_w(y) - 1 on the bins, bed up; rel_max: the largest |rel| (claim iv).
+    rel: (n,) P(y) / P_w(y) - 1 on the bins, bed up; rel_max: the largest |rel| (claim iv);
+    rel_err: (n,) the block error of P(y) - P_w(y) over P_w(y), likewise (NaN without blocks).
     mu, mu_err: sum tau / sum P over the bins, its block error likewise; tan_theta: what mu
     balances (eq. 3: tau / P = tan theta in a steady uniform layer).
     All NaN (rel empty) when there are no bins.
@@ -350,6 +351,7 @@ class Balance:
     n: int
     rel: np.ndarray
     rel_max: float
+    rel_err: np.ndarray
     mu: float
     mu_err: float
     tan_theta: float
@@ -368,17 +370,18 @@ def momentum_balance(profiles, theta_deg, mask, sigma=None) -> Balance:
     if not mask.any():
         nan = float("nan")
         return Balance(dP=nan, dP_err=nan, dtau=nan, dtau_err=nan, P_w=nan, tau_w=nan, n=0,
-                       rel=np.zeros(0), rel_max=nan, mu=nan, mu_err=nan, tan_theta=tan_theta)
+                       rel=np.zeros(0), rel_max=nan, rel_err=np.zeros(0), mu=nan, mu_err=nan,
+                       tan_theta=tan_theta)
     shift = 0.0 if sigma is None else np.asarray(sigma, float) - profiles.sigma
 
     def deviation(block, sig):
         p, tau = pressure_shear(sig)
         p_w, tau_w = weight_load(profiles, theta_deg, block)
-        return (np.mean((p - p_w)[mask]), np.mean((tau - tau_w)[mask]),
-                np.sum(tau[mask]) / np.sum(p[mask]))
+        return np.concatenate([[np.mean((p - p_w)[mask]), np.mean((tau - tau_w)[mask]),
+                                np.sum(tau[mask]) / np.sum(p[mask])], (p - p_w)[mask]])
 
-    d_p, d_tau, mu = deviation(None, profiles.sigma + shift)
-    err = (np.nan, np.nan, np.nan)
+    d_p, d_tau, mu = deviation(None, profiles.sigma + shift)[:3]
+    err = np.full(3 + int(mask.sum()), np.nan)
     b = profiles.blocks
     if b is not None and len(b["nu"]) >= 2:
         per = [deviation(i, b["sigma"][i] + shift) for i in range(len(b["nu"]))]
@@ -389,5 +392,6 @@ def momentum_balance(profiles, theta_deg, mask, sigma=None) -> Balance:
     return Balance(dP=float(d_p), dP_err=float(err[0]), dtau=float(d_tau),
                    dtau_err=float(err[1]), P_w=float(np.mean(p_w[mask])),
                    tau_w=float(np.mean(tau_w[mask])), n=int(mask.sum()), rel=rel,
-                   rel_max=float(np.max(np.abs(rel))), mu=float(mu), mu_err=float(err[2]),
+                   rel_max=float(np.max(np.abs(rel))), rel_err=err[3:] / p_w[mask],
+                   mu=float(mu), mu_err=float(err[2]),
                    tan_theta=tan_theta)
