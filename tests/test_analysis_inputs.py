@@ -1,4 +1,4 @@
-"""analysis/ scripts on bad input (issue 13): one line naming the file and the reason, the
+"""analysis/ scripts on bad input: one line naming the file and the reason, the
 other files still used, a non-zero exit; no empty fit; no shaded window without samples."""
 import dataclasses
 import os

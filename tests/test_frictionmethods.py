@@ -48,7 +48,7 @@ def test_plan_b_alone_still_runs_the_steady_slopes_and_c_alone_no_ramps():
 
 @pytest.mark.parametrize("start, unsteady, slopes, top", [
     (17.0, (), [21.0, 19.0], 21.0),
-    (17.0, (21.0,), [21.0, 19.0, 18.0], 19.0),          # Dr 8 Sr 3/4 (session 7)
+    (17.0, (21.0,), [21.0, 19.0, 18.0], 19.0),          # Dr 8 Sr 3/4
     (17.0, (21.0, 19.0), [21.0, 19.0, 18.0], 18.0),
     (17.0, (21.0, 19.0, 18.0), [21.0, 19.0, 18.0], None),
     (18.0, (21.0,), [21.0, 19.0, 18.5], 19.0),          # a mixture that starts at 18 deg
@@ -69,7 +69,7 @@ def test_plan_narrows_the_range_where_a_run_is_lost():
 
 
 def test_a_run_still_flowing_but_unsteady_is_continued_over_twice_the_span():
-    """Dr 2 Sr 1/4 at 19 deg (session 10): complete, oscillating, no steady state by 1500 t0."""
+    """Dr 2 Sr 1/4 at 19 deg: complete, oscillating, no steady state by 1500 t0."""
     jobs = fm.plan(SRC, ATTRS, name, "abc", outcome=ended(t19=fm.UNSTEADY, t21=fm.STEADY))
     runs = [j for j in jobs if j.kind == "run"]
     assert [j.out for j in runs] == ["run-theta21.h5", "run-theta19.h5",

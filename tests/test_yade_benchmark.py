@@ -1,4 +1,4 @@
-"""A tiny version of the issue-4 benchmark, so that its machinery keeps working: a start state,
+"""A tiny version of the benchmark (docs/benchmark.md), so that its machinery keeps working: a start state,
 a two-row sweep through campaigns/run continuing it, the report against a reference, the
 straightforward baseline script, and the outcome table of stress rows that run, stop and are
 refused. Not a measurement (seconds of simulated time on a 10 d_s layer)."""
@@ -78,7 +78,7 @@ def test_stress_outcomes(tmp_path):
     assert "| ran |" in rows["fine"] and "complete" in rows["fine"]
     assert "| stopped |" in rows["too-soft"] and "overlap" in rows["too-soft"]
     assert "| refused |" in rows["refused"] and "no-such-start.h5: no such file" in rows["refused"]
-    # a row that cannot be calibrated refuses the whole table before any job (issue 13)
+    # a row that cannot be calibrated refuses the whole table before any job
     damped = tmp_path / "damped.table"
     damped.write_text(table.read_text().replace("refused = = = = 1e4 0.1", "too-damped = = = = 1e4 0.01")
                       .replace("'no-such-start.h5'", "*"))

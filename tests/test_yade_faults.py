@@ -1,4 +1,4 @@
-"""Nothing lost, nothing cryptic (issue 13) on tiny real runs: a moved or damaged checkpoint, a
+"""Nothing lost, nothing cryptic on tiny real runs: a moved or damaged checkpoint, a
 result place that cannot take the result, a final write that fails, refusals that name what is
 wrong and leave no lock behind."""
 import os

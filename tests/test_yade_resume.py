@@ -64,7 +64,7 @@ def test_kill_and_resume_matches_uninterrupted_run(tmp_path):
     before = ra.timeseries["t"] <= 3.0 - 1e-9
     np.testing.assert_array_equal(sa[before], sb[before])      # identical up to the checkpoint
     assert np.max(np.abs(sa - sb)) < 0.05 * np.max(np.abs(sa))
-    # the frames of the first session travel in the checkpoint: the resumed run has them all
+    # the frames before the last start travel in the checkpoint: the resumed run has them all
     fa, fb = h5schema.read_frames(a), h5schema.read_frames(b)
     np.testing.assert_array_equal(fa.t, fb.t)
     assert len(fa.t) == 8 and fa.pos.shape == (8, len(fa.radius), 2)
