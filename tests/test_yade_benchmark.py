@@ -1,7 +1,7 @@
-"""A tiny version of the benchmark (docs/benchmark.md), so that its machinery keeps working: a start state,
-a two-row sweep through campaigns/run continuing it, the report against a reference, the
-straightforward baseline script, and the outcome table of stress rows that run, stop and are
-refused. Not a measurement (seconds of simulated time on a 10 d_s layer)."""
+"""A tiny version of the benchmark (docs/benchmark.md), so that its machinery keeps working: a
+start state, a two-row sweep through campaigns/run continuing it, the report against a
+reference, the straightforward baseline script, and the outcome table of stress rows that run,
+stop and are refused. Not a measurement (seconds of simulated time on a 10 d_s layer)."""
 import subprocess
 
 import numpy as np
