@@ -35,6 +35,9 @@ def test_smoke_table_then_a_failing_job(tmp_path):
     done = sorted(f for f in os.listdir(out) if f.endswith(".h5"))
     assert len(done) == 2
     assert all(h5schema.read_run(out / f).attrs["status"] == "complete" for f in done)
+    from lib.study import catalogue                 # the role column: a root attribute
+    roles = {e.name: (e.attrs["role"], e.role) for e in catalogue.read(str(out))}
+    assert sorted(roles.values()) == [("", "replica"), ("profile", "profile")], roles
     agg = subprocess.run(["/usr/bin/python3", os.path.join(ROOT, "campaigns", "aggregate"),
                           str(out)], capture_output=True, text=True, cwd=ROOT)
     assert agg.returncode == 0, agg.stderr

@@ -111,7 +111,7 @@ def test_the_run_below_is_a_law_run_one_degree_under_the_start():
     from lib.campaigns import batch
     job = fm.below(SRC, ATTRS, batch.result_name)
     assert job.params == dict(Dr=4.0, Sr=0.75, H=30.0, L=50.0, poly=0.2, seed=1, theta=16.0,
-                              init=SRC, **fm.STEADY_STOP)
+                              init=SRC, role="below", **fm.STEADY_STOP)
     assert job.needs == (os.path.basename(SRC),) and "-theta16-" in job.out
     assert fm.below(SRC, dict(ATTRS, theta=18.0), batch.result_name).params["theta"] == 17.0
     # the same rule as the plan's own slopes

@@ -23,7 +23,7 @@ long as the errors falling as 1/sqrt(averaging time) say (:func:`target_factor`)
 extension is a point of its own, independent of the one it continues.
 
 Pure functions: :func:`law_slopes`, :func:`plan`, :func:`below` and :func:`extensions` list the jobs (what
-``campaigns/friction`` runs), :func:`method_of` sorts a result into its method (analysis/friction_law.py fits each method's
+``campaigns/friction`` runs), :func:`method_of` sorts a result into its method (lib.study.laws fits each method's
 points), :func:`marginal_cost` and :func:`choose` pick the campaign's method.
 Units: slopes deg, rates deg/t0.
 """
@@ -62,7 +62,7 @@ EXTEND_STEP = 50.0
 #: the ending of an extension's name (its ``description``): '<point>-extended'
 EXTEND_SUFFIX = "-extended"
 #: the cost kind of the runs ``--to-targets`` adds, the run below a law's start and the
-#: extensions (analysis/friction_law.load_points, :func:`marginal_cost`): the law's work,
+#: extensions (lib.study.laws.points, :func:`marginal_cost`): the law's work,
 #: below its start slope or at it too, not the profile run's
 TO_TARGETS = "to targets"
 
@@ -138,26 +138,34 @@ def continuation(run, folder, run_name):
     the results folder ``folder`` as the jobs name it, ended flowing but not steady) at its
     slope from its final state, detecting over CONTINUE_SPAN times its window and averaging
     at least one detection span (3 windows), to 3 % or the least cap that allows (lib.physics.params:
-    tEnd >= 3 steadyWindow + tAvg). Named after the run with '-continued'."""
+    tEnd >= 3 steadyWindow + tAvg). Named after the run with '-continued'; its role
+    (lib.physics.params.ROLES) 'law-continued', or 'continued' for a profile run's."""
     window = CONTINUE_SPAN * float(run.params.get("steadyWindow",
                                                   params.defaults()["steadyWindow"]))
+    # role (lib.study.catalogue): more of a profile run is the mixture's row, more of a law
+    # or below run a point of its law
+    role = "continued" if run.params.get("role") in ("profile", "continued") else "law-continued"
     p = dict(run.params, init=os.path.join(folder, run.out), steadyWindow=window,
-             tAvg=3 * window, tEnd=6 * window, description=run.out[:-3] + "-continued")
+             tAvg=3 * window, tEnd=6 * window, description=run.out[:-3] + "-continued",
+             role=role)
     return Job(run.method, "run", p, run_name(p), (run.out,))
 
 
 def law_run(source, source_params, theta, run_name):
     """Method c's steady run at ``theta`` (deg) from the start result ``source`` (its
-    parameters ``source_params``: the grain-defining ones are repeated), to STEADY_STOP."""
+    parameters ``source_params``: the grain-defining ones are repeated), to STEADY_STOP; its
+    role (lib.physics.params.ROLES) 'law', or 'below' under the start slope (:func:`below`)."""
     grains = {k: source_params[k] for k in params.GRAIN_DEFINING if k in source_params}
-    p = dict(grains, theta=float(theta), init=source, **STEADY_STOP)
+    theta = float(theta)
+    role = "below" if theta < float(source_params["theta"]) - 1e-6 else "law"
+    p = dict(grains, theta=theta, init=source, role=role, **STEADY_STOP)
     return Job("c", "run", p, run_name(p), (os.path.basename(source),))
 
 
 def below(source, source_params, run_name, steps=1):
     """The first step of a law short of TARGET (``campaigns/friction --to-targets``): a
     :func:`law_run` ``steps`` times BELOW degrees under its start slope, from its start state
-    (analysis/friction_law.target_plan goes one step lower each time a law is still short
+    (lib.study.laws.target_plan goes one step lower each time a law is still short
     once all it planned has run), nearer the law's intercept phi at
     I_D = 0. With the law's points at 17-21 deg (I_D from 0.04 to 0.23), phi is extrapolated
     over most of that span; one point at 16 deg (I_D 0.02-0.06, where the mixture still
@@ -258,7 +266,7 @@ def extension(path, attrs, run_name, factor):
     p = {k: attrs[k].item() if hasattr(attrs[k], "item") else attrs[k]   # numpy: Python
          for k in params.GRAIN_DEFINING if k in attrs}                   # numbers, for rows
     p.update(theta=float(attrs["theta"]), init=path, detectSteady=0, tAvg=span, tEnd=span,
-             description=os.path.basename(path)[:-3] + EXTEND_SUFFIX)
+             description=os.path.basename(path)[:-3] + EXTEND_SUFFIX, role="extension")
     return Job("c", "run", p, run_name(p), (os.path.basename(path),))
 
 
@@ -267,7 +275,7 @@ def extensions(points, phi_err, b_err, run_name):
     ``phi_err``, ``b_err``, that bring it to TARGET: each point averaged target_factor times
     as long, which divides every point's errors, and so the law's, by sqrt(target_factor).
     ``points`` are the law's steady chute results [(path, attrs)] other than extensions
-    (lib.study.catalogue.is_extension). [] for a law that meets TARGET."""
+    (role 'extension', lib.study.catalogue). [] for a law that meets TARGET."""
     factor = target_factor(phi_err, b_err)
     if factor <= 1.0:
         return []
@@ -307,7 +315,7 @@ def marginal_cost(method, spent):
     """(wall, work) in core-seconds that a method adds to a mixture's profile run.
 
     ``spent`` is {kind: [(slope or ramp start in deg, wall time in s, work in s), ...]} of the
-    mixture's results (analysis/friction_law.load_points' ``costs``; work: particle-steps at
+    mixture's results (lib.study.laws.points' ``costs``; work: particle-steps at
     the unloaded rate, independent of the machine's load; kind LOST: the chute runs that gave
     no point, failed or unsteady). Method c: its runs other than those at the mixture's lowest
     slope (its profile run and replicas, which every method starts from), the lost ones
