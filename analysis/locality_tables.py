@@ -1,7 +1,7 @@
 """The "Is the law local?" blocks of docs/study.md: the weight balance of the consistent fields
 bin by bin, their dependence on the kernel width, and the friction law across heights (lib.physics.cg,
-lib.physics.locality). Each function takes [(path, Run)] (analysis/study_docs.load) and returns
-markdown; :func:`figure` draws mu*(I_D) coloured by H and b against H."""
+lib.physics.locality). Each function takes the chute runs' entries of the study's catalogue
+(lib.study.catalogue, analysis/study_docs.load) and returns markdown; :func:`figure` draws mu*(I_D) coloured by H and b against H."""
 import dataclasses
 import math
 import os
@@ -16,7 +16,6 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from analysis.markdown import pm  # noqa: E402
-from lib.study import aggregate, catalogue  # noqa: E402
 from lib.physics import cg, claims, locality, params, rheology, stats  # noqa: E402
 from lib.run import summary  # noqa: E402
 
@@ -31,9 +30,8 @@ def consistent_runs(runs, steady=True):
     """The runs of ``runs`` whose profiles carry the coarse-graining sums: the usable steady
     ones, or with ``steady`` False every complete one (the balance holds in a slowly changing
     flow too: a drift of v_x by 0.5 over 500 t0 moves P by less than 0.1 %)."""
-    return [(f, r) for f, r in runs if r.profiles is not None and r.profiles.cg is not None
-            and (not catalogue.why_unusable(r.attrs, True) if steady
-                 else r.attrs.get("status") == "complete")]
+    return [e for e in runs if e.run.profiles is not None and e.run.profiles.cg is not None
+            and (e.steady if steady else e.status == "complete")]
 
 
 def _label(r):
@@ -69,7 +67,7 @@ def balance_table(runs):
     samples were averaged."""
     rows = ["| flow | samples | consistent: max \\|P/P_w − 1\\| | its error (median) | max z "
             "| mixed on the same run: max \\|P/P_w − 1\\| |", "|---|---|---|---|---|---|"]
-    for _, r in consistent_runs(runs, steady=False):
+    for r in (e.run for e in consistent_runs(runs, steady=False)):
         pr, th = r.profiles, r.attrs["theta"]
         dev, err, z, _ = balance(pr, th)
         _, _, c = rheology.central_part(pr)
@@ -88,7 +86,7 @@ def width_table(runs, widths=WIDTHS):
     with the kernel of each width in ``widths`` (d_s): a plateau is where they do not move."""
     head = " | ".join(f"w = {w:g}" for w in widths)
     rows = [f"| flow | quantity | {head} |", "|---|---|" + "---|" * len(widths)]
-    for _, r in consistent_runs(runs, steady=False):
+    for r in (e.run for e in consistent_runs(runs, steady=False)):
         fp, dev = [], []
         for w in widths:
             pr = cg.consistent(r.profiles, w)
@@ -106,9 +104,9 @@ def width_table(runs, widths=WIDTHS):
 def points(runs):
     """lib.physics.locality.Point of every usable steady run of ``runs`` (the flow summary, lib.run.summary)."""
     out = []
-    for _, r in runs:
-        a = r.attrs
-        if catalogue.why_unusable(a, r.profiles is not None):
+    for e in runs:
+        r, a = e.run, e.attrs
+        if not e.steady:
             continue
         s = summary.of(r)
         out.append(locality.Point(key=params.mixture_key(a["Dr"], a["Sr"]), H=float(a["H"]),
@@ -205,7 +203,7 @@ def claims_rows(runs, theta=17.0, height=30.0):
     central bin, and sum tau / sum P is tan theta within 2 %; (vii) I_D / I_mono at equal
     pressure (lib.physics.rheology.collapse) with both flows on the consistent fields."""
     at = {}
-    for _, r in consistent_runs(runs):      # per mixture its most precise average: most samples
+    for r in (e.run for e in consistent_runs(runs)):      # per mixture its most precise average: most samples
         k = params.mixture_key(r.attrs["Dr"], r.attrs["Sr"])
         if (float(r.attrs["theta"]) == theta and float(r.attrs["H"]) == height
                 and (k not in at or r.profiles.n_samples > at[k].profiles.n_samples)):

@@ -15,23 +15,24 @@ from lib.physics import params  # noqa: E402
 __all__ = ["steadiness_of_ramps", "method_rows", "to_target", "methods_table", "laws_table"]
 
 
-def steadiness_of_ramps(runs, ramps):
+def steadiness_of_ramps(cat):
     """{(mixture key, method): largest |z| of the method's ramp windows against the steady runs
-    of the mixture inside the ramp's range} (analysis/ramp_vs_steady.compare, of <I_D> and
-    <mu*>, the replicas at one slope as one measurement: per_slope); NaN where no steady run
-    lies inside a ramp's range. ``runs``: [(path, Run)],
-    ``ramps``: [(path, ramp attributes)]."""
+    of the mixture inside the ramp's range} (analysis/ramp_vs_steady.compare_entries, of <I_D>
+    and <mu*>, the replicas at one slope as one measurement: per_slope); NaN where no steady
+    run lies inside a ramp's range. ``cat``: the study's catalogue (lib.study.catalogue), its
+    ramps and chute runs."""
     by_method, steady = {}, {}
-    for f, a in ramps:
-        method = frictionmethods.method_of("ramp", a)
+    for e in cat.ramps():
+        method = frictionmethods.method_of("ramp", e.attrs)
         if method:
-            by_method.setdefault((friction_law.mixture(a), method), []).append(f)
-    for f, run in runs:             # compare() keeps those inside each ramp's range
-        steady.setdefault(friction_law.mixture(run.attrs), []).append(f)
+            by_method.setdefault((e.mixture, method), []).append(e)
+    for e in cat.runs():            # compare_entries() keeps those inside each ramp's range
+        steady.setdefault(e.mixture, []).append(e)
     out = {}
-    for (key, method), paths in by_method.items():
-        zs = [abs(r[q]) for p in paths
-              for r in ramp_vs_steady.per_slope(ramp_vs_steady.compare(p, steady.get(key, []))[1])
+    for (key, method), ramps in by_method.items():
+        zs = [abs(r[q]) for p in ramps
+              for r in ramp_vs_steady.per_slope(
+                  ramp_vs_steady.compare_entries(p, steady.get(key, []))[1])
               for q in ("z_I_D", "z_mu_star")]
         out[(key, method)] = max(zs) if zs else math.nan
     return out
@@ -117,7 +118,7 @@ def laws_table(pts, fits, costs, left=None):
     points and slopes, φ, b, χ²/dof, whether it meets the targets, the work its law runs took
     (lib.study.frictionmethods.marginal_cost, core-minutes at the unloaded rate) and, for a law that
     misses them, the jobs that would bring it there not run yet (``left``: {mixture key: [work
-    in core-seconds of each, at most]}, analysis/friction_law.target_plan; none left: all
+    in core-seconds of each, at most]}, lib.study.laws.target_plan; none left: all
     have run), with a summary line."""
     method = frictionmethods.CAMPAIGN
     t = frictionmethods.TARGET

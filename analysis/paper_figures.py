@@ -43,13 +43,9 @@ import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
 
 from analysis import friction_law  # noqa: E402
-from lib.study import aggregate, catalogue, csvtable, frictionmethods  # noqa: E402
+from lib.study import catalogue, csvtable, frictionmethods  # noqa: E402
 from lib.physics import errors, friction, rheology  # noqa: E402
 from lib.run import inputs, summary  # noqa: E402
-
-#: input files that could not be read (reported on stderr; main exits 1)
-BAD = []
-
 
 def find_files(dirs):
     files = []
@@ -58,37 +54,24 @@ def find_files(dirs):
     return [f for f in files if not os.path.basename(f).startswith(("summary", ".tmp"))]
 
 
-def steady_runs(files, theta, skipped=None):
-    """{mixture key: Run} of complete steady chute runs at ``theta`` (or, for a mixture that
-    stops there, at the lowest slope below the friction-law slopes where it flows), one per
-    mixture by lib.study.catalogue.profile_rank (the campaign's own row; replicas with other seeds
-    are compared in docs/benchmark.md, not mixed into the figures), then the first file name.
-    Mixtures whose runs there are unusable go to ``skipped`` {key: reason} if given."""
-    found = {}
-    for f in files:
-        try:
-            if inputs.kind_of(f) != "chute run":
-                continue
-            run = inputs.read_run(f)
-        except inputs.BadInput as err:
-            print(inputs.report("paper_figures.py", err), file=sys.stderr)
-            BAD.append(f)
+def steady_runs(cat, theta, skipped=None):
+    """{mixture key: Run} of the mixtures' profile runs at ``theta`` in the catalogue ``cat``
+    (lib.study.catalogue.Catalogue.profile_row: at ``theta`` or, for a mixture that stops
+    there, at the lowest slope below the friction-law slopes where it flows; the campaign's own
+    row, replicas with other seeds are compared in docs/benchmark.md, not mixed into the
+    figures) that are measured steady flows. Mixtures whose row is unusable go to ``skipped``
+    {key: reason} if given."""
+    out = {}
+    for key in cat.mixtures():
+        row = cat.profile_row(key, theta)
+        if row is None:
             continue
-        a = run.attrs
-        rank = catalogue.profile_rank(a, theta)
-        if rank is None:
-            continue
-        why = catalogue.why_unusable(a, run.profiles is not None)
-        if why:
-            print(f"skip {f}: {why}", file=sys.stderr)
+        if row.usable:
+            print(f"skip {row.path}: {row.usable}", file=sys.stderr)
             if skipped is not None:
-                skipped.setdefault(friction_law.mixture(a), why)
+                skipped.setdefault(key, row.usable)
             continue
-        found.setdefault(friction_law.mixture(a), []).append((rank, f, run))
-    out = {key: min(c, key=lambda x: (x[0], x[1]))[2] for key, c in found.items()}
-    if skipped is not None:
-        for key in out:
-            skipped.pop(key, None)
+        out[key] = row.run
     return out
 
 
@@ -205,8 +188,8 @@ def fig3b(pts, rows, path):
     """Fig. 3b: mu*(I_D) of every mixture with its fit of eq. (7), one panel per S_r (the
     mixtures coloured by D_r), each beside the quasi-monodisperse points and law (black).
 
-    ``pts``: friction_law.load_points' steady points [(key, kind, theta, I_D, I_D_err, mu,
-    mu_err)]; ``rows``: their fits (friction_law.fit_groups, the campaign's method)."""
+    ``pts``: lib.study.laws.points' steady points [(key, kind, theta, I_D, I_D_err, mu,
+    mu_err)]; ``rows``: their fits (lib.study.laws.fit_groups, the campaign's method)."""
     fits = {(r["Dr"], r["Sr"]): r for r in rows}
     mono = (1.0, 0.0)
     srs = sorted({p[0][1] for p in pts if p[0] != mono}) or [None]
@@ -442,37 +425,48 @@ def table(runs, fits, path, theta, skipped=None):
         f.write("\n".join(lines) + "\n")
 
 
+def figures(cat, out, theta=17.0):
+    """Every figure and table of this module (the module's docstring) from the catalogue
+    ``cat`` (lib.study.catalogue: each result read once) into the folder ``out``, the profiles'
+    figures at ``theta`` (deg)."""
+    os.makedirs(out, exist_ok=True)
+    skipped = {}
+    runs = steady_runs(cat, theta, skipped)
+    fig2a(runs, os.path.join(out, "fig2a.png"), theta)
+    fig2b(runs, os.path.join(out, "fig2b.png"), theta)
+    fig3a(runs, os.path.join(out, "fig3a.png"), theta)
+    fig_collapse(runs, os.path.join(out, "collapse.png"), theta)
+    pts = friction_law.points_of(cat)
+    fits = friction_law.fit_groups(pts)
+    # friction_law.csv: one law per mixture, by the campaign's method; friction_methods.csv:
+    # every method's fit (the comparison of docs/study.md)
+    campaign = [r for r in fits if r["kind"] == frictionmethods.CAMPAIGN]
+    for name, rows in (("friction_law.csv", campaign), ("friction_methods.csv", fits)):
+        csvtable.write(os.path.join(out, name), rows, friction_law.FIELDS)
+    law_pts = [p for p in pts if p[1] == frictionmethods.CAMPAIGN]
+    if law_pts:                         # Fig. 3b: every mixture's law by the campaign's method
+        fig3b(law_pts, campaign, os.path.join(out, "fig3b.png"))
+    friction_law.plot_methods(pts, fits, os.path.join(out, "methods.png"))
+    fig_phi_b(fits, os.path.join(out, "phi_b.png"))
+    table(runs, fits, os.path.join(out, "paper_table.md"), theta, skipped)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("dirs", nargs="+", help="directories (or files) with .h5 results")
     ap.add_argument("--out", required=True)
     ap.add_argument("--theta", type=float, default=17.0, help="slope of Figs. 2b and 3a (deg)")
     a = ap.parse_args(argv)
-    os.makedirs(a.out, exist_ok=True)
-    files = find_files(a.dirs)
-    skipped = {}
-    runs = steady_runs(files, a.theta, skipped)
-    fig2a(runs, os.path.join(a.out, "fig2a.png"), a.theta)
-    fig2b(runs, os.path.join(a.out, "fig2b.png"), a.theta)
-    fig3a(runs, os.path.join(a.out, "fig3a.png"), a.theta)
-    fig_collapse(runs, os.path.join(a.out, "collapse.png"), a.theta)
-    pts = friction_law.load_points(files)
-    fits = friction_law.fit_groups(pts)
-    # friction_law.csv: one law per mixture, by the campaign's method; friction_methods.csv:
-    # every method's fit (the comparison of docs/study.md)
-    campaign = [r for r in fits if r["kind"] == frictionmethods.CAMPAIGN]
-    for name, rows in (("friction_law.csv", campaign), ("friction_methods.csv", fits)):
-        csvtable.write(os.path.join(a.out, name), rows, friction_law.FIELDS)
-    law_pts = [p for p in pts if p[1] == frictionmethods.CAMPAIGN]
-    if law_pts:                         # Fig. 3b: every mixture's law by the campaign's method
-        fig3b(law_pts, campaign, os.path.join(a.out, "fig3b.png"))
-    friction_law.plot_methods(pts, fits, os.path.join(a.out, "methods.png"))
-    fig_phi_b(fits, os.path.join(a.out, "phi_b.png"))
-    table(runs, fits, os.path.join(a.out, "paper_table.md"), a.theta, skipped)
+    cat, skipped, bad = catalogue.of_files(find_files(a.dirs))
+    for path, why in skipped:
+        print(f"skip {path}: {why}", file=sys.stderr)
+    for err in bad:
+        print(inputs.report("paper_figures.py", err), file=sys.stderr)
+    figures(cat, a.out, a.theta)
     print(f"figures and table in {a.out}")
-    if BAD:
-        print(f"paper_figures.py: {len(BAD)} file(s) could not be read: {', '.join(BAD)}",
-              file=sys.stderr)
+    if bad:
+        print(f"paper_figures.py: {len(bad)} file(s) could not be read: "
+              f"{', '.join(err.path for err in bad)}", file=sys.stderr)
         return 1
     return 0
 

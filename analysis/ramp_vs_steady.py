@@ -17,8 +17,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 import numpy as np  # noqa: E402
 
-from analysis.friction_law import mixture  # noqa: E402
-from lib.study import aggregate, catalogue  # noqa: E402
+from lib.study import catalogue  # noqa: E402
 from lib.run import inputs, summary  # noqa: E402
 from lib.physics import stats  # noqa: E402
 
@@ -45,23 +44,35 @@ def ramp_value_at(theta, v, v_err, theta_s):
 
 
 def compare(ramp_path, steady_paths, dtheta=0.5, bad=None):
-    """(ramp attributes, one row per steady run compared); raises inputs.BadInput for an
-    unreadable ramp; unreadable steady files are reported and appended to ``bad``."""
-    ra, pts = inputs.read_ramp(ramp_path)
+    """(ramp attributes, one row per steady run compared) of the files named; raises
+    inputs.BadInput for an unreadable ramp; unreadable steady files are reported and appended
+    to ``bad``."""
+    cat, _, unreadable = catalogue.of_files([ramp_path])
+    if unreadable:
+        raise unreadable[0]
+    if not cat.ramps():
+        inputs.read_ramp(ramp_path)         # raises BadInput: what it is instead
+    steady, _, unreadable = catalogue.of_files(steady_paths)
+    for err in unreadable:
+        print(inputs.report("ramp_vs_steady.py", err), file=sys.stderr)
+        if bad is not None:
+            bad.append(err.path)
+    return compare_entries(cat.ramps()[0], steady.runs(), dtheta)
+
+
+def compare_entries(ramp, steady, dtheta=0.5):
+    """(ramp attributes, one row per steady run compared) of the catalogue entries ``ramp``
+    (a theta ramp) and ``steady`` (chute runs: those of the ramp's mixture that are measured
+    steady flows inside its range are compared, lib.study.catalogue); raises inputs.BadInput
+    for a ramp without any window."""
+    ra, pts = ramp.ramp
     rows = []
     if not len(pts["theta"]):
-        raise inputs.BadInput(ramp_path, "a theta-ramp result without any window")
+        raise inputs.BadInput(ramp.path, "a theta-ramp result without any window")
     lo, hi = np.min(pts["theta"]), np.max(pts["theta"])
-    for path in steady_paths:
-        try:
-            run = inputs.read_run(path)
-        except inputs.BadInput as err:
-            print(inputs.report("ramp_vs_steady.py", err), file=sys.stderr)
-            if bad is not None:
-                bad.append(path)
-            continue
-        a = run.attrs
-        if mixture(a) != mixture(ra) or catalogue.why_unusable(a, run.profiles is not None):
+    for e in steady:
+        run, a = e.run, e.attrs
+        if e.mixture != ramp.mixture or not e.steady:
             continue
         if not lo - dtheta <= a["theta"] <= hi + dtheta:
             continue

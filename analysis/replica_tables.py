@@ -1,7 +1,8 @@
 """The replica blocks of docs/benchmark.md: seed-to-seed scatter of the committed replicas
 against their stated errors, per replica its window and widening, the error model
-(lib.physics.errors) fitted to them and tested out of sample. Each function takes [(path, Run)]
-(analysis/study_docs.load) and returns markdown."""
+(lib.physics.errors) fitted to them and tested out of sample. Each function takes the chute
+runs' entries of the study's catalogue (lib.study.catalogue, analysis/study_docs.load) and
+returns markdown."""
 import math
 import os
 import sys
@@ -24,7 +25,7 @@ def replica_table(runs):
     """Markdown: scene x quantity -> replicas, mean, scatter, mean stated error, their ratio with
     its 95 % range and chi2/dof against its expected range; stated errors before (the
     correlation-widened block errors) and after the error model (lib.physics.errors)."""
-    groups = replicas.group((r.attrs, r) for _, r in runs)
+    groups = replicas.group((e.attrs, e.run) for e in runs)
     lines = ["| scene | quantity | R | mean | scatter | stated error before | ratio before (95 %) "
              "| χ²/dof before (expected 95 %) | stated error after | ratio after |",
              "|" + "---|" * 10]
@@ -73,7 +74,7 @@ def replica_scenes(runs):
     """{quantity: [(values, stated errors before the error model), ...]}, one pair per scene
     with at least two replicas: what lib.study.replicas.calibrate takes."""
     out = {q: [] for q in replicas.QUANTITIES}
-    for members in replicas.group((r.attrs, r) for _, r in runs).values():
+    for members in replicas.group((e.attrs, e.run) for e in runs).values():
         if len(members) < 2:
             continue
         raw = [summary.flow_summary(r, honest=False) for r in members]
@@ -107,7 +108,7 @@ def crossval_table(runs):
     one; its replica scatter over the mean stated error is given before any floor, with the
     floor in force (calibrated on every scene, in sample) and with the left-out floor."""
     scenes = {}
-    for key, members in sorted(replicas.group((r.attrs, r) for _, r in runs).items(),
+    for key, members in sorted(replicas.group((e.attrs, e.run) for e in runs).items(),
                                key=lambda kv: str(kv[0])):
         if len(members) >= 2:
             a = members[0].attrs
@@ -138,7 +139,7 @@ def replica_diagnostics(runs):
     the blocking growth of <v_x>'s error, its basal slip and its bed's roughness (mean height
     of a unit disk resting in the bed's gaps, lib.physics.scene.bed_dips); then, across the replicas,
     how <v_x> and <I_D> go with the bed and the slip (Pearson r)."""
-    groups = replicas.group((r.attrs, r) for _, r in runs)
+    groups = replicas.group((e.attrs, e.run) for e in runs)
     lines = ["| scene | seed | window (t0) | tau_vx (t0) | widening | blocking growth "
              "| ⟨I_𝒟⟩ | ⟨v_x⟩ | basal slip | bed dip (d_s) |", "|" + "---|" * 10]
     corr = []

@@ -32,7 +32,7 @@ import numpy as np  # noqa: E402
 
 from lib.physics import claims, errors, params, rheology  # noqa: E402
 from lib.run import h5schema, runfiles, summary  # noqa: E402
-from lib.study import aggregate, catalogue, cost, csvtable, frictionmethods, replicas, results  # noqa: E402
+from lib.study import catalogue, cost, csvtable, frictionmethods, laws, replicas, results  # noqa: E402
 from lib.campaigns import batch  # noqa: E402
 
 STUDY = os.path.join(ROOT, "docs", "study.md")
@@ -56,41 +56,35 @@ PAPER_PARTS = ("profiles", "friction laws")
 
 
 def load(dirs):
-    """[(path, Run)] of every chute result in ``dirs``, in file-name order."""
-    out = []
-    for d in dirs:
-        for f in sorted(glob.glob(os.path.join(d, "*.h5"))):
-            if results.kind_of(f) == "run":
-                out.append((f, h5schema.read_run(f)))
-    return out
+    """The chute runs' entries (lib.study.catalogue.Entry) of the results folders ``dirs``, in
+    file-name order, each file read once."""
+    return catalogue.read(*dirs).runs()
 
 
-def _start(a):
-    """How a run started: its deposit, 'continued' (lib.study.catalogue.is_continuation), or the
-    steady state of another slope it was started from (a friction-law run; 'continued, from
-    17°' for one continued at its slope, lib.study.frictionmethods.continuation; 'extended' for a
-    point averaged longer, lib.study.catalogue.is_extension)."""
-    if a.get("init"):
-        if catalogue.is_extension(a):
-            return "extended"
-        if catalogue.is_continuation(a):
-            return "continued"
-        if catalogue.continues_at_its_slope(a):      # a law run continued (frictionmethods)
-            return f"continued, from {runfiles.deposit_theta(a):g}°"
-        th = float(a.get("init_theta", math.nan))
-        return f"from {th:g}°" if math.isfinite(th) else "from a steady state"
-    return "graded" if a.get("graded") else ("layered" if a.get("layered") else "random")
+def _start(e):
+    """How the run of the catalogue entry ``e`` started, by its role (lib.study.catalogue): its
+    deposit, 'continued' (a profile run continued), 'extended' (a point averaged longer), or
+    the steady state of another slope it was started from (a friction-law run; 'continued,
+    from 17°' for one continued at its slope, lib.study.frictionmethods.continuation)."""
+    a = e.attrs
+    if not a.get("init"):
+        return "graded" if a.get("graded") else ("layered" if a.get("layered") else "random")
+    if e.role == "extension":
+        return "extended"
+    if e.role == "continued":
+        return "continued"
+    if e.role == "law-continued":
+        return f"continued, from {runfiles.deposit_theta(a):g}°"
+    th = float(a.get("init_theta", math.nan))
+    return f"from {th:g}°" if math.isfinite(th) else "from a steady state"
 
 
-def mixtures_table(runs, fits):
-    """Markdown: per mixture of the paper at THETA (and the quasi-monodisperse layer), the
-    campaign's run (lowest seed): state, flow summary, fit and cost; missing ones say so."""
-    ranked = {}
-    for path, run in runs:          # the mixture's profile run: lib.study.catalogue.profile_rank
-        rank = catalogue.profile_rank(run.attrs, THETA, run.profiles is not None)
-        if rank is not None:
-            ranked.setdefault(friction_law.mixture(run.attrs), []).append((rank, path, run))
-    by_key = {k: min(c, key=lambda x: (x[0], x[1]))[2] for k, c in ranked.items()}
+def mixtures_table(cat, fits):
+    """Markdown: per mixture of the paper at THETA (and the quasi-monodisperse layer) of the
+    catalogue ``cat``, its row (lib.study.catalogue.Catalogue.profile_row): state, flow
+    summary, fit and cost; missing ones say so."""
+    by_key = {k: row for k in cat.mixtures() for row in [cat.profile_row(k, THETA)]
+              if row is not None}
     fit_of = {(r["Dr"], r["Sr"]): r for r in fits if r["kind"] == frictionmethods.CAMPAIGN}
     lines = ["| Dr | Sr | start | state | steady from / end (t0) | ⟨I_𝒟⟩ | ⟨I⟩ | ⟨μ*⟩ | central 𝒟 "
              "| ν | H | surface v_x | basal slip | large grains' y | φ | b | cost (core-min) |",
@@ -98,19 +92,19 @@ def mixtures_table(runs, fits):
     keys = [(1.0, 0.0)] + [(float(d), s) for d in PAPER_DR for s in PAPER_SR]
     total = 0.0
     for key in keys:
-        run = by_key.get(key)
+        row = by_key.get(key)
         label = ("1", "0") if key == (1.0, 0.0) else (f"{key[0]:g}", f"{key[1]:g}")
-        if run is None:
+        if row is None:
             lines.append(f"| {label[0]} | {label[1]} | – | not yet run |" + " – |" * 13)
             continue
-        a, s = run.attrs, summary.of(run)
+        a, s = row.attrs, summary.of(row.run)
         fit = fit_of.get(key)
         minutes = a["wall_time"] / 60
         total += minutes
         ts = a.get("t_steady", math.nan)
         slope = "" if abs(a["theta"] - THETA) < 1e-6 else f", at {a['theta']:g}°"
         lines.append(
-            f"| {label[0]} | {label[1]} | {_start(a)}{slope} | {a['steady']} | "
+            f"| {label[0]} | {label[1]} | {_start(row)}{slope} | {a['steady']} | "
             f"{'–' if not math.isfinite(ts) else f'{ts:.0f}'} / {a['t_reached']:.0f} | "
             f"{pm(s['I_D'], s['I_D_err'])} | {pm(s['I'], s['I_err'])} | "
             f"{pm(s['mu_star'], s['mu_star_err'])} | {pm(s['D_central'], s['D_central_err'])} | "
@@ -127,28 +121,28 @@ def mixtures_table(runs, fits):
     return "\n".join(lines)
 
 
-def _steady_mixture_from_deposit(run):
-    """True for a measured steady flow of a bidisperse mixture at THETA, from a deposit (not an
-    ``init=`` continuation): what the starts and the halves checks compare."""
-    a = run.attrs
-    return (a["Sr"] > 0 and not a.get("init") and abs(a["theta"] - THETA) < 1e-6
-            and not catalogue.why_unusable(a, run.profiles is not None))
+def _steady_mixture_from_deposit(e):
+    """True for the catalogue entry ``e`` of a measured steady flow of a bidisperse mixture at
+    THETA from a deposit (role profile or replica, not a run from another's state): what the
+    starts and the halves checks compare."""
+    return (e.mixture[1] > 0 and e.role in ("profile", "replica")
+            and abs(e.theta - THETA) < 1e-6 and e.steady)
 
 
 def two_starts(runs):
     """{(mixture key, other start): (z of <I_D>, of central D, of y_large)}: every steady run
-    at THETA from another deposit than the campaign's (lib.study.catalogue.is_own_start)
-    against the campaign's run of the same mixture and seed, in combined honest errors."""
+    (catalogue entries ``runs``) at THETA from another deposit than the campaign's
+    (lib.study.catalogue.Entry.own_start) against the campaign's run of the same mixture and
+    seed, in combined honest errors."""
     own, other = {}, []
-    for _, run in runs:
-        a = run.attrs
-        if not _steady_mixture_from_deposit(run):
+    for e in runs:
+        if not _steady_mixture_from_deposit(e):
             continue
-        key = (friction_law.mixture(a), int(a["seed"]))
-        if not catalogue.is_own_start(a):
-            other.append((key, _start(a), run))
+        key = (e.mixture, e.seed)
+        if not e.own_start:
+            other.append((key, _start(e), e.run))
         else:
-            own[key] = run
+            own[key] = e.run
     out = {}
     for key, start, run in other:
         if key in own:
@@ -160,8 +154,8 @@ def two_starts(runs):
 
 def claims_table(by_key, fits=None, all_runs=None):
     """Markdown: the paper's claims (section 4), each with its measure per mixture; ``fits``:
-    the friction-law fits (analysis/friction_law.fit_groups) for claim (viii), ``all_runs``
-    [(path, Run)] for claim (ix) (other starts)."""
+    the friction-law fits (lib.study.laws.fit_groups) for claim (viii), ``all_runs`` the
+    chute runs' catalogue entries for claim (ix) (other starts)."""
     mono = by_key.get((1.0, 0.0))
     bi = {k: r for k, r in sorted(by_key.items()) if k != (1.0, 0.0)}
     name = lambda k: params.mixture_name(*k)  # noqa: E731
@@ -280,9 +274,9 @@ def halves_table(runs):
     lines = ["| mixture | large grains | window (t0) | " + " | ".join(
         f"z({q})" for q in HALVES) + " |", "|" + "---|" * (3 + len(HALVES))]
     pooled = {}
-    for path, run in runs:
-        a = run.attrs
-        if not _steady_mixture_from_deposit(run):
+    for e in runs:
+        run, a = e.run, e.attrs
+        if not _steady_mixture_from_deposit(e):
             continue
         n = len(run.profiles.blocks["nu"])
         half = n // 2
@@ -310,31 +304,31 @@ def halves_table(runs):
     return "\n".join(lines)
 
 
-#: the flow-summary quantities a law's points are made of (analysis/friction_law.load_points)
+#: the flow-summary quantities a law's points are made of (lib.study.laws.points)
 POINT_QUANTITIES = ("I_D", "mu_star")
 
 
 def extensions_table(runs):
-    """Markdown: each law point and its extension (lib.study.catalogue.is_extension: the same flow
+    """Markdown: each law point and its extension (role 'extension' of the catalogue entries
+    ``runs``, lib.study.catalogue: the same flow
     averaged longer, a window after the point's), their ⟨I_𝒟⟩ and ⟨μ*⟩ with the errors the
     fit takes (lib.run.summary.of) and their difference in those combined errors: z ~ N(0, 1) if
     the error bars hold from one window of a flow to the next; pooled Σz²/n with its 95 %
     upper bound."""
-    by_name = {os.path.basename(p): run for p, run in runs}
+    by_name = {os.path.basename(e.path): e for e in runs}
     lines = ["| mixture | slope (deg) | windows (t0): point, extension | ⟨I_𝒟⟩: point, extension "
              "| z(I_D) | ⟨μ*⟩: point, extension | z(μ*) |", "|" + "---|" * 7]
     pooled = {q: [] for q in POINT_QUANTITIES}
-    for path, run in runs:
-        a = run.attrs
-        point = by_name.get(os.path.basename(str(a.get("init", ""))))
-        if not catalogue.is_extension(a) or point is None:
+    for e in runs:
+        run, a = e.run, e.attrs
+        point = by_name.get(e.start)
+        if e.role != "extension" or point is None:
             continue
-        if catalogue.why_unusable(a, run.profiles is not None) or catalogue.why_unusable(
-                point.attrs, point.profiles is not None):
+        if not (e.steady and point.steady):
             lines.append(f"| {params.mixture_name(a['Dr'], a['Sr'])} | {a['theta']:g} | – | "
                          f"extension {a['steady']} | – | – | – |")
             continue
-        s0, s1 = summary.of(point), summary.of(run)
+        s0, s1 = summary.of(point.run), summary.of(run)
         z = {q: (s1[q] - s0[q]) / math.hypot(s0[q + "_err"], s1[q + "_err"])
              for q in POINT_QUANTITIES}
         for q in POINT_QUANTITIES:
@@ -363,25 +357,23 @@ def extensions_table(runs):
 
 def relaxation_table(runs):
     """Markdown: does a law run's average hold the end of its relaxation? Every steady law run
-    that the detector started from a steady neighbour (up from a gentler slope,
-    lib.study.catalogue.is_run_up, or down from a steeper one, is_run_below; not extensions, which
-    average whole), its first averaging block's <I_D> against the mean of its other blocks
+    that the detector started from a steady neighbour (the roles 'law' and 'below' of the
+    catalogue entries ``runs``, lib.study.catalogue: up from a gentler slope or down from a
+    steeper one; not extensions, which average whole), its first averaging block's <I_D> against the mean of its other blocks
     (lib.physics.rheology.block_points), and what that block moves the point's mean by (the first
     block's share, 1 / nBlocks, of that difference), pooled over the runs as mean ± standard
     error, beside the points' median relative error (lib.run.summary.of, what the fit takes).
     A run written before ``init_theta`` was recorded takes the slope of its start result."""
-    by_name = {os.path.basename(p): r for p, r in runs}
+    by_name = {os.path.basename(e.path): e for e in runs}
     groups = {"up from a gentler slope": [], "down from a steeper slope": []}
-    for path, run in runs:
-        a = run.attrs
-        start = by_name.get(os.path.basename(str(a.get("init", ""))))
-        if "init_theta" not in a and start is not None:
-            a = dict(a, init_theta=start.attrs["theta"])
-        if (catalogue.why_unusable(a, run.profiles is not None) or catalogue.is_extension(a)
-                or not int(a.get("detectSteady", 1))):
+    for e in runs:
+        run, a = e.run, e.attrs
+        start = by_name.get(e.start)
+        from_theta = float(a.get("init_theta", start.theta if start is not None else math.nan))
+        if not e.steady or e.role not in ("law", "below") or not int(a.get("detectSteady", 1)):
             continue
-        group = ("up from a gentler slope" if catalogue.is_run_up(a) else
-                 "down from a steeper slope" if catalogue.is_run_below(a) else None)
+        group = ("up from a gentler slope" if from_theta < e.theta - 1e-6 else
+                 "down from a steeper slope" if from_theta > e.theta + 1e-6 else None)
         per = rheology.block_points(run.profiles, a["Dr"]) if group else None
         if per is None or len(per["I_D"]) < 4:
             continue
@@ -413,12 +405,14 @@ def unsteady_table(runs):
     continuation, a friction-law run, a run in a longer cell), with the mean velocity and the
     large grains' height (lib.run.h5schema.TIMESERIES vx_mean, y_large) over successive windows
     of UNSTEADY_WINDOW t0: what the detector saw; and what its continuation at its slope
-    (``init=`` it, lib.study.catalogue.continues_at_its_slope) found: its state, steady from / end
-    (t0) and ⟨I_𝒟⟩, or '–' if it has none."""
-    continued = {os.path.basename(str(run.attrs["init"])): run for _, run in runs
-                 if catalogue.continues_at_its_slope(run.attrs)}
+    (``init=`` it: the roles 'continued', 'law-continued' and 'extension' of the catalogue
+    entries ``runs``, lib.study.catalogue) found: its state, steady from / end (t0) and ⟨I_𝒟⟩,
+    or '–' if it has none."""
+    continued = {e.start: e.run for e in runs
+                 if e.role in ("continued", "law-continued", "extension")}
     lines = []
-    for path, run in runs:
+    for e in runs:
+        run, path = e.run, e.path
         a, ts = run.attrs, run.timeseries
         if a["status"] != "complete" or a["steady"] != "not steady":
             continue
@@ -441,14 +435,14 @@ def unsteady_table(runs):
                      f"end (t0), ⟨I_𝒟⟩ |", "|---|---|---|---|---|"]
         cell = f", L = {a['L']:g}" if a["L"] != PAPER_L else ""
         lines.append(f"| {params.mixture_name(a['Dr'], a['Sr'])} seed {a['seed']} at "
-                     f"{a['theta']:g}° ({_start(a)}{cell}, {a['t_reached']:.0f} t0) | "
+                     f"{a['theta']:g}° ({_start(e)}{cell}, {a['t_reached']:.0f} t0) | "
                      f"{len(edges) - 1} | {', '.join(cells['v_x'])} | "
                      f"{', '.join(cells['y_large'])} | {then} |")
     return "\n".join(lines) if lines else "Every complete run is steady."
 
 
 def cell_table(cell_runs, steady):
-    """Markdown: each run in a longer cell (``cell_runs`` [(path, Run)], campaigns/cell.table)
+    """Markdown: each run in a longer cell (``cell_runs``: catalogue entries, campaigns/cell.table)
     beside its mixture's profile run of the paper's cell (``steady`` {mixture key: Run},
     paper_figures.steady_runs): large grains, state, the layers of claims (i) and (ii)
     (lib.physics.claims.layers) and the flow summary; the last column is the longer cell's difference
@@ -458,13 +452,11 @@ def cell_table(cell_runs, steady):
     lines = ["| mixture | L (d_s) | large grains | state | steady from / end (t0) | layers small "
              "/ mixed / large (d_s) | three layers | 𝒟 bed → top | ⟨I_𝒟⟩ | central 𝒟 | "
              "large grains' y | z against L = 50 |", "|" + "---|" * 12]
-    for _, run in sorted(cell_runs, key=lambda r: (friction_law.mixture(r[1].attrs),
-                                                   r[1].attrs["L"])):
-        key = friction_law.mixture(run.attrs)
-        ref = steady.get(key)
-        for r in ([ref] if ref is not None else []) + [run]:
+    for e in sorted(cell_runs, key=lambda e: (e.mixture, e.L)):
+        run, key = e.run, e.mixture
+        ref = steady.get(key)               # a profile run, a measured steady flow
+        for r, usable in ([(ref, True)] if ref is not None else []) + [(run, e.steady)]:
             a, s = r.attrs, summary.of(r)
-            usable = not catalogue.why_unusable(a, r.profiles is not None)
             lay = claims.layers(r.profiles, key[0]) if r.profiles is not None else None
             ts = a.get("t_steady", math.nan)
             z = "–"
@@ -485,38 +477,38 @@ def cell_table(cell_runs, steady):
     return "\n".join(lines)
 
 
-def cost_table(runs, ramps):
-    """Markdown: the measured cost of the committed results, by what they are for: the wall
-    time (``wall_time``, s) of each single-threaded job, summed in core-hours. ``runs``:
-    [(path, Run)], ``ramps``: [(path, ramp attributes)]."""
+def cost_table(cat, cell_runs=()):
+    """Markdown: the measured cost of the committed results of the catalogue ``cat`` and of the
+    runs in a longer cell ``cell_runs`` (catalogue entries), by what they are for (their role,
+    lib.study.catalogue): the wall time (``wall_time``, s) of each single-threaded job, summed
+    in core-hours. A scene's campaign run is its row (Catalogue.profile_row) with the runs
+    that row continues; the other runs from a deposit are replicas or other starts."""
     parts, work = {}, {}
-    for _, attrs in ramps:
-        part = f"friction-law comparison: method {frictionmethods.method_of('ramp', attrs) or '?'} ramps"
-        parts.setdefault(part, []).append(float(attrs.get("wall_time", math.nan)))
-    lowest = {}
-    for _, run in runs:
-        a = run.attrs
-        if not a.get("init"):
-            key = (friction_law.mixture(a), a["theta"])
-            lowest[key] = min(lowest.get(key, a["seed"]), a["seed"])
-    for a in (run.attrs for _, run in runs):
-        if a["L"] != PAPER_L:
-            part = f"cell length: the mixtures with fewest large grains in L = {a['L']:g}"
-        elif catalogue.is_extension(a) or catalogue.is_run_below(a):
+    for e in cat.ramps():
+        part = f"friction-law comparison: method {frictionmethods.method_of('ramp', e.attrs) or '?'} ramps"
+        parts.setdefault(part, []).append(float(e.attrs.get("wall_time", math.nan)))
+    runs = cat.runs() + list(cell_runs)
+    campaign = {c.name for e in runs if e.role in ("profile", "replica", "continued")
+                and e.own_start for row in [cat.profile_row(e.mixture, e.theta)]
+                if row is not None for c in cat.chain(row)}
+    for e in runs:
+        a = e.attrs
+        if e.L != PAPER_L:
+            part = f"cell length: the mixtures with fewest large grains in L = {e.L:g}"
+        elif e.role in ("extension", "below"):
             part = ("friction laws: to the targets, runs below the start and extensions "
                     "(campaigns/friction --to-targets)")
-        elif a.get("init") and not catalogue.is_continuation(a):
+        elif e.role in ("law", "law-continued"):
             part = "friction laws: method c steady runs from a 17° state"
-        elif not a.get("init") and not catalogue.is_own_start(a):
+        elif e.role in ("profile", "replica") and not e.own_start:
             part = "claim (ix): other starts of a mixture (campaigns/starts.table)"
-        elif a.get("init") or a["seed"] == lowest[(friction_law.mixture(a), a["theta"])]:
+        elif e.name in campaign:
             part = "profiles: each scene's campaign run"
         else:
             part = "replicas: further seeds of a scene (docs/benchmark.md)"
         parts.setdefault(part, []).append(float(a.get("wall_time", math.nan)))
-        if np.isfinite(float(a.get("t_reached", math.nan))):   # machine-independent work
-            work.setdefault(part, []).append(
-                cost.job_cost(params.defaults(dict(a, tEnd=a["t_reached"])))[2])
+        if math.isfinite(e.t_reached):      # machine-independent work, at the unloaded rate
+            work.setdefault(part, []).append(cost.work_seconds(a, cost.RATE))
     if not parts:
         return "No results yet."
     lines = ["| part | results | core-hours |", "|---|---|---|"]
@@ -536,8 +528,8 @@ def cost_table(runs, ramps):
                       f"{done / PAPER_TARGET_CORE_HOURS:.1f} times the budget of "
                       f"{PAPER_TARGET_CORE_HOURS:g} core-hours."]
     # how far the cost model of --until and campaigns/estimate is from these jobs' wall time
-    ratio = [float(run.attrs["wall_time"]) / cost.job_cost(params.defaults(run.attrs))[2]
-             for _, run in runs if np.isfinite(float(run.attrs.get("wall_time", math.nan)))]
+    ratio = [float(e.attrs["wall_time"]) / cost.job_cost(params.defaults(e.attrs))[2]
+             for e in runs if np.isfinite(float(e.attrs.get("wall_time", math.nan)))]
     if ratio:
         q1, q2, q3 = np.percentile(ratio, [25, 50, 75])
         lines += ["", f"Against the cost model (`lib.study.cost.job_cost`: the tEnd cap at the unloaded "
@@ -576,53 +568,68 @@ def estimate_block(table=PAPER_TABLE):
     return "\n".join(lines)
 
 
-def targets_left(folder, table=PAPER_TABLE):
+def targets_left(cat, folder, table=PAPER_TABLE):
     """{mixture key: [work in core-seconds, at most, of each job not run yet]} of what brings
-    each law of ``table``'s sources in the results ``folder`` to the targets
-    (analysis/friction_law.target_plan; a job has run when its result is in the folder)."""
-    sources = [(p, h5schema.read_attrs(p)) for p in friction_law.table_sources(table, folder)
-               if results.complete(p)]
-    plan = friction_law.target_plan(sources, results.finished(folder), batch.result_name)
+    each law of ``table``'s sources in the results ``folder`` (its catalogue ``cat``,
+    lib.study.catalogue) to the targets (lib.study.laws.target_plan; a job has run when its
+    result is in the folder)."""
+    sources = []
+    for path in batch.table_sources(table, folder):
+        try:
+            e = cat.by_name(os.path.basename(path))
+        except KeyError:
+            continue                    # not finished
+        if e.steady:
+            sources.append((path, e.attrs))
+    plan = laws.target_plan(sources, cat, batch.result_name)
     return {key: [cost.job_cost(batch.job_params(batch.table_row(j.params)))[2] for j in jobs
                   if not os.path.exists(os.path.join(folder, j.out))]
             for key, jobs in plan.items()}
 
 
+def _sizes(cat, folder):
+    """{path relative to ``folder``: bytes} of the results in its catalogue ``cat``: those
+    lib.study.results.sizes counts (the finished results of the folder and its ramps/)."""
+    return {os.path.relpath(e.path, folder): os.path.getsize(e.path) for e in cat}
+
+
 def blocks(dirs, cell=CELL_RESULTS, heights=HEIGHTS_RESULTS, figure_data=None):
     """{(file, block name): markdown} of every generated block, from the results folders
     ``dirs``, the folder of runs in a longer cell ``cell`` and that of the law across heights
-    ``heights`` (if they exist). ``figure_data``, a dict if given, gets what the figures made
-    beside the blocks need (the points of the law across heights)."""
-    runs = load(dirs)
-    cell_runs = load([cell]) if os.path.isdir(cell) else []
-    height_runs = load([heights]) if os.path.isdir(heights) else []
-    key = lambda r: params.mixture_key(r.attrs["Dr"], r.attrs["Sr"])  # noqa: E731
-    height_keys = {key(r) for _, r in height_runs}
-    height_pts = locality_tables.points(height_runs + [(f, r) for f, r in runs
-                                                       if key(r) in height_keys])
+    ``heights`` (if they exist), each folder read once into the study's catalogue
+    (lib.study.catalogue) that every table takes. ``figure_data``, a dict if given, gets what
+    the figures made beside the blocks need: the catalogue of ``dirs`` ('catalogue') and the
+    points of the law across heights ('locality')."""
+    cats = [catalogue.read(d) for d in dirs]
+    cat = catalogue.Catalogue([e for c in cats for e in c])
+    cell_cat = catalogue.read(cell) if os.path.isdir(cell) else catalogue.Catalogue([])
+    height_cat = catalogue.read(heights) if os.path.isdir(heights) else catalogue.Catalogue([])
+    runs, cell_runs, height_runs = cat.runs(), cell_cat.runs(), height_cat.runs()
+    height_keys = {e.mixture for e in height_runs}
+    height_pts = locality_tables.points(height_runs + [e for e in runs
+                                                       if e.mixture in height_keys])
     if figure_data is not None:
-        figure_data["locality"] = height_pts
-    files = [f for d in dirs for f in sorted(glob.glob(os.path.join(d, "*.h5")))
-             + sorted(glob.glob(os.path.join(d, "ramps", "*.h5")))]
-    ramps = [(f, h5schema.read_ramp(f)[0]) for f in files if results.kind_of(f) == "ramp"]
+        figure_data.update(catalogue=cat, locality=height_pts)
     costs = {}
-    pts = friction_law.load_points(files, costs=costs)
+    pts = friction_law.points_of(cat, costs=costs)
     fits = friction_law.fit_groups(pts)
-    steady = paper_figures.steady_runs([p for p, _ in runs], THETA)
-    folders = dirs[:1] + ([cell] if cell_runs else []) + ([heights] if height_runs else [])
+    steady = paper_figures.steady_runs(cat, THETA)
+    folders = ([(dirs[0], cats[0])] + ([(cell, cell_cat)] if cell_runs else [])
+               + ([(heights, height_cat)] if height_runs else []))
     size_text = []
-    for d in folders:
-        sizes = results.sizes(d)
+    for d, c in folders:
+        sizes = _sizes(c, d)
         size_text.append(f"`{os.path.relpath(d, ROOT)}`: " + (
             f"{len(sizes)} result files, {sum(sizes.values()) / 1e6:.1f} MB in all, "
             f"{max(sizes.values()) / 1e3:.0f} kB the largest" if sizes else "no result files"))
     return {
-        (STUDY, "mixtures"): mixtures_table(runs, fits),
+        (STUDY, "mixtures"): mixtures_table(cat, fits),
         (STUDY, "claims"): claims_table(steady, fits, runs),
         (STUDY, "friction-methods"): method_tables.methods_table(
-            pts, fits, costs, method_tables.steadiness_of_ramps(runs, ramps)),
-        (STUDY, "laws"): method_tables.laws_table(pts, fits, costs, targets_left(dirs[0])),
-        (STUDY, "cost"): cost_table(runs + cell_runs, ramps),
+            pts, fits, costs, method_tables.steadiness_of_ramps(cat)),
+        (STUDY, "laws"): method_tables.laws_table(pts, fits, costs,
+                                                  targets_left(cats[0], dirs[0])),
+        (STUDY, "cost"): cost_table(cat, cell_runs),
         (STUDY, "extensions"): extensions_table(runs),
         (STUDY, "relaxation"): relaxation_table(runs),
         (STUDY, "few-large"): halves_table(runs),
@@ -668,7 +675,7 @@ def main(argv=None):
             print(f"study_docs: results folder {d!r} does not exist", file=sys.stderr)
             return 2
     figure_data = {}
-    gen = blocks(a.results, figure_data=figure_data)
+    gen = blocks(a.results, figure_data=figure_data)     # every results folder read once
     stale = []
     for path in sorted({p for p, _ in gen}):
         text = open(path).read()
@@ -684,9 +691,7 @@ def main(argv=None):
     bad = hand_numbers(open(STUDY).read())
     with tempfile.TemporaryDirectory() as tmp:
         out = tmp if a.check else FIGDIR
-        paper_figures.main(a.results + [os.path.join(d, "ramps") for d in a.results
-                                        if os.path.isdir(os.path.join(d, "ramps"))]
-                           + ["--out", out, "--theta", f"{THETA:g}"])
+        paper_figures.figures(figure_data["catalogue"], out, THETA)
         locality_tables.figure(figure_data["locality"], os.path.join(out, "locality.png"))
         if a.check:
             stale += generated_tables_stale(out, FIGDIR)

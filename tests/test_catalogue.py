@@ -42,8 +42,18 @@ def test_a_role_outside_the_vocabulary_is_refused_before_any_work():
     assert "role" in params.BOOKKEEPING          # what a result is for does not change it
 
 
-def test_the_committed_paper_folder_reads_into_every_role():
+def test_the_committed_paper_folder_reads_into_every_role(monkeypatch):
+    import h5py
+    opens = collections.Counter()
+
+    class Counting(h5py.File):
+        def __init__(self, name, *args, **kw):
+            opens[os.path.abspath(name)] += 1
+            super().__init__(name, *args, **kw)
+    monkeypatch.setattr(h5py, "File", Counting)
     cat = catalogue.read(PAPER)
+    monkeypatch.undo()
+    assert set(opens.values()) == {1} and len(opens) == len(cat)     # each file opened once
     roles = collections.Counter(e.role for e in cat)
     assert {"profile", "replica", "law", "below", "extension", "ramp"} <= set(roles)
     files = [n for d in (PAPER, os.path.join(PAPER, "ramps")) for n in os.listdir(d)
@@ -63,3 +73,70 @@ def test_work_is_the_cost_model_at_the_time_reached():
     one = cost.job_cost(params.defaults(dict(Dr=3.0, Sr=0.25, tEnd=1.0)), cost.calibrated_rate())[2]
     assert cost.work_seconds(a) == pytest.approx(700 * one, rel=1e-12)
     assert math.isnan(cost.work_seconds({"Dr": 3.0}))
+
+
+def _as_written(job, start_attrs):
+    """The root attributes a planned chute job's result gets (lib.run.runfiles: its validated
+    parameters, with ``init_theta`` and ``deposit_theta`` of the result it starts from)."""
+    from lib.campaigns import batch
+    from lib.run import runfiles
+    p = batch.job_params(batch.table_row(job.params))          # the row campaigns/run runs
+    a = dict(p, status="complete", steady="steady")
+    if p["init"]:
+        a.update(init_theta=float(start_attrs["theta"]),
+                 deposit_theta=runfiles.deposit_theta(start_attrs))
+    return a
+
+
+def test_every_planned_role_is_recorded_and_is_what_the_chain_rules_infer():
+    """Each kind of job lib.study.frictionmethods plans records its role, and an older result
+    of that job without the attribute would be given the same one (lib.study.catalogue.role_of)."""
+    from lib.campaigns import batch
+    from lib.study import frictionmethods as fm
+    src = "campaigns/results/paper/chute-Dr4-Sr0.75-theta17-H30-seed1-graded1.h5"
+    profile_p = params.defaults(dict(Dr=4.0, Sr=0.75, graded=1, role="profile"))
+    profile = dict(profile_p, status="complete", steady="steady")
+    law = fm.law_run(src, profile, 19.0, batch.result_name)
+    below = fm.below(src, profile, batch.result_name)
+    planned = {"law": (law, profile), "below": (below, profile)}
+    law_a = _as_written(law, profile)
+    planned["law-continued"] = (fm.continuation(law, "campaigns/results/paper",
+                                                batch.result_name), law_a)
+    planned["extension"] = (fm.extension(src, dict(profile, t_reached=900.0, t_avg_from=300.0),
+                                         batch.result_name, 2.0), profile)
+    planned["continued"] = (fm.continuation(fm.Job("c", "run", dict(
+        {k: profile_p[k] for k in params.GRAIN_DEFINING}, theta=17.0, role="profile"), "p.h5"),
+                                            "campaigns/results/paper", batch.result_name), profile)
+    for role, (job, start) in planned.items():
+        a = _as_written(job, start)
+        assert a["role"] == role
+        assert catalogue.role_of(dict(a, role="")) == role, role
+    replica = dict(profile, seed=2, role="")
+    assert catalogue.role_of(replica) == "replica" and catalogue.role_of(dict(profile, role="")) == "profile"
+
+
+def test_a_role_column_of_a_table_is_a_parameter_of_its_rows(tmp_path):
+    """A ``role`` column (a quoted word) reaches the job's parameters and its row written out
+    for YADE; rows without one leave it empty, to be inferred; an unknown one is refused."""
+    from lib.campaigns import batch
+    t = tmp_path / "t.table"
+    t.write_text("Dr Sr theta seed role\n3 0.5 17 1 'profile'\n= = = 2 'replica'\n= = = 3 *\n")
+    rows = [r for _, r in batch.read_table(t)]
+    got = [batch.job_params(r)["role"] for r in rows]
+    assert got == ["profile", "replica", ""]
+    p = batch.job_params(rows[1])
+    assert batch.job_params(batch.table_row(p))["role"] == "replica"   # the row campaigns/run writes
+    assert "role" not in batch.job_name(rows[1], p)                   # not in the result's name
+    assert batch.job_name(rows[0], batch.job_params(rows[0])) == batch.job_name(rows[2], batch.job_params(rows[2])).replace("seed3", "seed1")
+    with pytest.raises(params.ParamError, match="not a role"):
+        batch.job_params(dict(rows[0], role="'lawpoint'"))
+
+
+def test_replicas_and_the_paper_table_record_their_roles():
+    from lib.campaigns import batch
+    for table in ("replicas.table", "paper.table"):
+        for _, row in batch.read_table(os.path.join(ROOT, "campaigns", table)):
+            p = batch.job_params(row)
+            inferred = catalogue.role_of(dict(p, role="", init_theta=p["theta"],
+                                              deposit_theta=p["theta"]))
+            assert p["role"] == inferred, (table, row)

@@ -60,3 +60,22 @@ def test_the_check_itself_fails_on_an_upward_import(tmp_path):
     p = tmp_path / "m.py"
     p.write_text("from lib.campaigns import batch\ndef f():\n    from ..study import results\n")
     assert lib_imports(str(p), "lib.run") == {"lib.campaigns", "lib.study"}
+
+
+def _campaign_scripts():
+    d = os.path.join(ROOT, "campaigns")
+    return sorted(n for n in os.listdir(d) if os.path.isfile(os.path.join(d, n))
+                  and open(os.path.join(d, n), errors="replace").readline().startswith("#!")
+                  and "python" in open(os.path.join(d, n), errors="replace").readline())
+
+
+@pytest.mark.parametrize("name", _campaign_scripts())
+def test_campaign_scripts_use_lib_only(name):
+    """Imports go one way: the campaign command lines use lib, never analysis/ (the reports)."""
+    found = set()
+    for node in ast.walk(ast.parse(open(os.path.join(ROOT, "campaigns", name)).read())):
+        if isinstance(node, ast.ImportFrom) and node.module:
+            found.add(node.module.split(".")[0])
+        elif isinstance(node, ast.Import):
+            found |= {a.name.split(".")[0] for a in node.names}
+    assert "analysis" not in found, f"campaigns/{name} imports analysis/"

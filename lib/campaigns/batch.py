@@ -27,7 +27,7 @@ from lib.study import cost
 
 __all__ = ["read_table", "job_params", "job_name", "table_row", "result_name", "write_table",
            "cost_left", "cell_value", "check_env_columns", "shell_word",
-           "table_path"]
+           "table_path", "table_sources"]
 
 
 def read_table(path):
@@ -238,3 +238,17 @@ def cost_left(p, path, rate=cost.RATE):
     from lib.run import h5schema
     from lib.campaigns import sitting
     return cost.job_cost(p, rate)[2] * sitting.left_fraction(h5schema.checkpoint_time(path), p["tEnd"])
+
+
+def table_sources(table, directory):
+    """Paths of the results in ``directory`` of the campaign table's rows at a slope the
+    friction methods start from (lib.study.frictionmethods.is_start_slope): the laws' sources, as
+    far as they are there."""
+    from lib.study import frictionmethods
+    out = []
+    for _, row in read_table(table):
+        p = job_params(row)
+        path = os.path.join(directory, job_name(row, p) + ".h5")
+        if frictionmethods.is_start_slope(p["theta"]) and os.path.exists(path):
+            out.append(path)
+    return out

@@ -30,7 +30,7 @@ from lib.physics.profiles import Profiles, widen_errors
 from lib.run.frames import Frames
 from lib.physics.scene import Bed, Grains, Start
 
-__all__ = ["SCHEMA_VERSION", "READABLE_VERSIONS", "SUMMARY", "FINAL", "DATASETS", "DERIVED", "TIMESERIES", "Run", "write_run", "read_run", "read_attrs",
+__all__ = ["SCHEMA_VERSION", "READABLE_VERSIONS", "SUMMARY", "FINAL", "DATASETS", "DERIVED", "TIMESERIES", "Run", "write_run", "read_run", "read_result", "read_attrs",
            "write_table", "read_table", "result_stem", "final_scene", "checkpoint_sidecar",
            "RAMP_DATASETS", "write_ramp", "read_ramp", "read_final", "FRAMES", "read_frames",
            "has_frames", "Unreadable", "opened"]
@@ -488,27 +488,47 @@ def read_run(path, widen=True) -> Run:
     correlation (lib.physics.profiles.widen_errors: ``profiles.err_factor``, ``profiles.tau_vx``)
     unless ``widen`` is False (the plain block errors as stored, to write them back)."""
     with opened(path) as f:
-        attrs = _root_attrs(f, path)
-        ts = {name: f[f"timeseries/{name}"][()] for name in TIMESERIES}
-        summary = None
-        if "summary" in f:
-            summary = {name: _plain(f["summary"][name][()]) for name in SUMMARY}
-            summary["error_model"] = _plain(f["summary"].attrs.get("error_model", ""))
-        final = _read_final(f) if "final" in f else None
-        profiles = None
-        if "profiles" in f:
-            g = f["profiles"]
-            kw = {name: g[name][()] for name in _PROFILE_FIELDS if name in g}
-            if "blocks" in g:
-                kw["blocks"] = {name: g["blocks"][name][()] for name in g["blocks"]}
-            if "cg" in g:
-                kw.update(cg=_read_cg(g["cg"]), cg_width=float(g.attrs["cg_width"]))
-            kw.update(n_samples=int(g.attrs["n_samples"]), t_first=float(g.attrs["t_first"]),
-                      t_last=float(g.attrs["t_last"]))
-            # stored errors are plain block errors; what is read carries the correlation factor
-            profiles = Profiles(**kw)
-            if widen:
-                profiles = widen_errors(profiles, ts["t"], ts["vx_mean"])
+        return _run_of(f, path, widen)
+
+
+def read_result(path, widen=True):
+    """(kind, what it holds) of a result file, read in one opening: ('run', :class:`Run`) as
+    :func:`read_run` gives it, ('ramp', (attrs, data)) as :func:`read_ramp`, or (None, None)
+    for an HDF5 file of another kind (a campaign table, a foreign file); raises
+    :class:`Unreadable`."""
+    with opened(path) as f:
+        kind = f.attrs.get("kind", None)
+        kind = kind.decode() if isinstance(kind, bytes) else kind
+        if kind == "theta ramp":
+            return "ramp", _ramp_of(f, path)
+        if kind != "campaign table" and "schema_version" in f.attrs and "timeseries" in f:
+            return "run", _run_of(f, path, widen)
+        return None, None
+
+
+def _run_of(f, path, widen):
+    """The :class:`Run` of the open result ``f`` (read_run)."""
+    attrs = _root_attrs(f, path)
+    ts = {name: f[f"timeseries/{name}"][()] for name in TIMESERIES}
+    summary = None
+    if "summary" in f:
+        summary = {name: _plain(f["summary"][name][()]) for name in SUMMARY}
+        summary["error_model"] = _plain(f["summary"].attrs.get("error_model", ""))
+    final = _read_final(f) if "final" in f else None
+    profiles = None
+    if "profiles" in f:
+        g = f["profiles"]
+        kw = {name: g[name][()] for name in _PROFILE_FIELDS if name in g}
+        if "blocks" in g:
+            kw["blocks"] = {name: g["blocks"][name][()] for name in g["blocks"]}
+        if "cg" in g:
+            kw.update(cg=_read_cg(g["cg"]), cg_width=float(g.attrs["cg_width"]))
+        kw.update(n_samples=int(g.attrs["n_samples"]), t_first=float(g.attrs["t_first"]),
+                  t_last=float(g.attrs["t_last"]))
+        # stored errors are plain block errors; what is read carries the correlation factor
+        profiles = Profiles(**kw)
+        if widen:
+            profiles = widen_errors(profiles, ts["t"], ts["vx_mean"])
     return Run(attrs=attrs, profiles=profiles, timeseries=ts, summary=summary, final=final)
 
 
@@ -548,9 +568,14 @@ def read_ramp(path):
     with opened(path) as f:
         if f.attrs.get("kind") != "theta ramp":
             raise Unreadable(path, "not a theta-ramp result")
-        attrs = {k: _plain(v) for k, v in f.attrs.items()}
-        stored = {k: (k if k in f else _RAMP_RENAMED.get(k, k)) for k in RAMP_DATASETS}
-        return attrs, {k.split("/")[1]: f[stored[k]][()] for k in RAMP_DATASETS}
+        return _ramp_of(f, path)
+
+
+def _ramp_of(f, path):
+    """(attrs, data) of the open theta-ramp result ``f`` (read_ramp)."""
+    attrs = {k: _plain(v) for k, v in f.attrs.items()}
+    stored = {k: (k if k in f else _RAMP_RENAMED.get(k, k)) for k in RAMP_DATASETS}
+    return attrs, {k.split("/")[1]: f[stored[k]][()] for k in RAMP_DATASETS}
 
 
 def write_table(path, rows, units, overwrite=True):

@@ -1,3 +1,4 @@
 """The study over many runs: what each result is and how it is used (aggregation, the
-friction-law methods, replicas, benchmarks) and the tables it writes. Imports lib.physics and
+friction-law methods and the laws they measure (catalogue, frictionmethods, laws), replicas,
+benchmarks) and the tables it writes. Imports lib.physics and
 lib.run."""

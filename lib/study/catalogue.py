@@ -35,10 +35,10 @@ import os
 import typing
 
 from lib.physics import params
-from lib.run import h5schema, runfiles
+from lib.run import h5schema, inputs, runfiles
 from lib.study import cost, frictionmethods, results
 
-__all__ = ["ROLES", "Entry", "Catalogue", "read", "role_of", "why_unusable",
+__all__ = ["ROLES", "Entry", "Catalogue", "read", "entry", "of_files", "role_of", "why_unusable",
            "continues_at_its_slope", "is_extension", "is_run_below", "is_run_up",
            "is_continuation", "is_own_start", "profile_rank"]
 
@@ -197,10 +197,28 @@ class Entry:
         """A measured steady flow (chute runs) or a complete ramp."""
         return self.usable == ""
 
+    @property
+    def own_start(self) -> bool:
+        """A chute run from the campaign's own deposit (:func:`is_own_start`: the graded one
+        for a mixture, the random one for the quasi-monodisperse layer); False for the other
+        starts of a mixture (campaigns/starts.table)."""
+        return self.kind == "run" and is_own_start(self.attrs)
 
-def _entry(path, kind):
+
+def entry(path, kind=None):
+    """The :class:`Entry` of the one result at ``path`` (``kind`` 'run' or 'ramp', by
+    lib.study.results.kind_of if not given); raises lib.run.h5schema.Unreadable (or
+    ValueError: no result) if it cannot be read as one."""
+    kind = kind or results.kind_of(path)
+    if kind not in ("run", "ramp"):
+        raise ValueError(f"{path}: not a chute or theta-ramp result")
+    return _entry(path, kind)
+
+
+def _entry(path, kind, held=None):
+    """The entry of ``path``, from what lib.run.h5schema.read_result gave (``held``) if given."""
     if kind == "ramp":
-        attrs, data = h5schema.read_ramp(path)
+        attrs, data = held if held is not None else h5schema.read_ramp(path)
         src = str(attrs.get("ramp_source", attrs.get("source", "")))
         a = attrs
         run, ramp = None, (attrs, data)
@@ -208,7 +226,7 @@ def _entry(path, kind):
         theta = float(a.get("theta", a.get("ramp_theta0", math.nan)))
         work = math.nan
     else:
-        run = h5schema.read_run(path)
+        run = held if held is not None else h5schema.read_run(path)
         a, ramp = run.attrs, None
         src = str(a.get("init", "") or "")
         usable = why_unusable(a, run.profiles is not None)
@@ -242,6 +260,14 @@ class Catalogue(typing.Sequence):
             raise ValueError(f"catalogue: unknown role(s) {sorted(unknown)}; known {list(ROLES)}")
         return [e for e in self.entries if e.role in roles]
 
+    def runs(self):
+        """The chute runs' entries (no ramps)."""
+        return [e for e in self.entries if e.kind == "run"]
+
+    def ramps(self):
+        """The theta ramps' entries."""
+        return [e for e in self.entries if e.kind == "ramp"]
+
     def of_mixture(self, mixture):
         """Entries of the mixture ``mixture`` ((Dr, Sr), any spelling of the mono layer)."""
         key = params.mixture_key(*mixture)
@@ -255,10 +281,26 @@ class Catalogue(typing.Sequence):
         """The entry that is the mixture's row at ``theta`` (deg; the reference slope by
         default), by :func:`profile_rank`; None if it has none."""
         theta = params.THETA0 if theta is None else theta
-        ranked = [(k, e.name, e) for e in self.of_mixture(mixture) if e.kind == "run"
+        ranked = [(k, os.path.basename(e.path), e) for e in self.of_mixture(mixture)
+                  if e.kind == "run"
                   for k in [profile_rank(e.attrs, theta, e.run.profiles is not None)]
                   if k is not None]
-        return min(ranked, key=lambda r: r[:2])[2] if ranked else None
+        return min(ranked, key=lambda r: r[:2])[2] if ranked else None   # then file name
+
+    def chain(self, entry):
+        """``entry`` and the results it started from, back to the first that is in the
+        catalogue (its ``start``, that one's, ...)."""
+        out, seen = [entry], {entry.name}
+        while out[-1].start:
+            try:
+                e = self.by_name(out[-1].start)
+            except KeyError:
+                break
+            if e.name in seen:
+                break
+            out.append(e)
+            seen.add(e.name)
+        return out
 
     def by_name(self, name):
         """The entry of the file name ``name`` (with or without '.h5'), KeyError if absent."""
@@ -269,11 +311,67 @@ class Catalogue(typing.Sequence):
         raise KeyError(f"catalogue: no result named {stem!r}")
 
 
+def of_files(paths):
+    """(Catalogue, skipped, bad) of the result files ``paths`` named by a user, in the order
+    given (a command line's): ``skipped`` [(path, reason)] the readable HDF5 files that are no
+    chute or ramp result (a campaign table), ``bad`` [lib.run.inputs.BadInput] the files that
+    cannot be read (lib.run.inputs says why, in one line)."""
+    entries, skipped, bad = [], [], []
+    for path in paths:
+        try:
+            kind = inputs.kind_of(path)
+            if kind == "campaign table":
+                skipped.append((path, "not a chute or ramp result (a campaign table)"))
+                continue
+            if kind not in ("chute run", "theta ramp"):
+                inputs.read_run(path)           # raises BadInput, saying what it is
+            kind = "ramp" if kind == "theta ramp" else "run"
+            try:
+                entries.append(_entry(path, kind))
+            except h5schema.Unreadable as err:
+                what = "theta-ramp" if kind == "ramp" else "chute"
+                raise inputs.BadInput(path, f"not a readable {what} result: {err.reason}") from None
+        except inputs.BadInput as err:
+            bad.append(err)
+    return Catalogue(entries), skipped, bad
+
+
+def _finished(directory):
+    """[(path, kind, what it holds)] of the finished results (status 'complete' or 'failed:
+    ...') directly in ``directory`` and in its ``ramps/``, in the order of
+    lib.study.results.finished, each file opened once (lib.run.h5schema.read_result):
+    temporaries, summary tables, unreadable and foreign files are left out."""
+    import glob
+    paths = glob.glob(os.path.join(directory, "*.h5")) + glob.glob(
+        os.path.join(directory, "ramps", "*.h5"))
+    out = []
+    for p in sorted(paths):
+        if os.path.basename(p).startswith((".tmp", "summary")):
+            continue
+        try:
+            kind, held = h5schema.read_result(p)
+        except h5schema.Unreadable:
+            continue
+        if kind is None:
+            continue
+        status = str((held[0] if kind == "ramp" else held.attrs).get("status", ""))
+        if status == "complete" or status.startswith("failed"):
+            out.append((p, kind, held))
+    return out
+
+
 def read(*directories):
     """The catalogue of the finished results in ``directories`` (each with its ``ramps/``
-    subfolder, lib.study.results.finished), every file opened once."""
+    subfolder, lib.study.results.finished), every file opened once. The committed results'
+    speed, which calibrates the cost model (lib.study.cost.calibrated_rate), is taken from
+    what was read when they are among them."""
     entries = []
     for d in directories:
-        for path in results.finished(d):
-            entries.append(_entry(path, results.kind_of(path)))
-    return Catalogue(sorted(entries, key=lambda e: (os.path.dirname(e.path), e.name)))
+        found = _finished(d)
+        if os.path.abspath(d) == os.path.abspath(cost.COMMITTED):
+            cost.calibrated_rate(cost.COMMITTED, attrs=[
+                held.attrs for p, kind, held in found
+                if kind == "run" and os.path.dirname(p) == d.rstrip(os.sep)])
+        entries += [_entry(p, kind, held) for p, kind, held in found]
+    return Catalogue(sorted(entries, key=lambda e: (os.path.dirname(e.path),
+                                                    os.path.basename(e.path))))

@@ -57,13 +57,18 @@ def measured_rate(rates):
 _CALIBRATED = {}
 
 
-def calibrated_rate(folder=COMMITTED):
+def calibrated_rate(folder=COMMITTED, attrs=None):
     """Particle-steps per second of one core that the runs in ``folder`` actually reached:
     :func:`measured_rate` of the ``particle_steps_per_s`` attribute (grains x time steps / wall
     s of a run's last session, lib.run.runfiles) of every complete chute result there (the
     committed results by default: 82 runs, median 2.35e6, against the unloaded 3.0e6 of
     :data:`RATE`: they ran two at a time on a 2-core machine doing other work). :data:`RATE`
-    if the folder has none. Read once per folder and process."""
+    if the folder has none. Read once per folder and process; ``attrs``, the root attributes
+    of the folder's chute results (``*.h5`` directly in it) if a caller has read them already
+    (lib.study.catalogue.read), spares reading them again."""
+    if folder not in _CALIBRATED and attrs is not None:
+        rates = [a.get("particle_steps_per_s") for a in attrs if a.get("status") == "complete"]
+        _CALIBRATED[folder] = measured_rate(r for r in rates if r is not None) or RATE
     if folder not in _CALIBRATED:
         import glob
         import h5py
