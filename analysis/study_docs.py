@@ -15,7 +15,6 @@ docs/study.md, so that no number in the study can drift from its data.
 """
 import argparse
 import dataclasses
-import glob
 import math
 import os
 import re
@@ -31,8 +30,8 @@ from analysis.markdown import fill, hand_numbers, pm  # noqa: E402
 import numpy as np  # noqa: E402
 
 from lib.physics import claims, errors, params, rheology  # noqa: E402
-from lib.run import h5schema, runfiles, summary  # noqa: E402
-from lib.study import catalogue, cost, csvtable, frictionmethods, laws, replicas, results  # noqa: E402
+from lib.run import runfiles, summary  # noqa: E402
+from lib.study import catalogue, cost, csvtable, frictionmethods, laws, replicas  # noqa: E402
 from lib.campaigns import batch  # noqa: E402
 
 STUDY = os.path.join(ROOT, "docs", "study.md")
