@@ -255,6 +255,30 @@ def test_error_factor_of_records_as_long_as_the_chute_averages():
         assert f * rms == pytest.approx(true, rel=0.2)
 
 
+def test_widened_errors_of_a_slow_record_match_its_scatter_in_one_window_and_the_next():
+    # successive 600 t0 windows of records correlated over 100 t0 (T / tau = 6, the slowest
+    # law points): the rms widened error matches the true scatter of a window's mean, and the
+    # means of the two windows differ by z combined errors with E[z^2] near 1; a cap of tau at
+    # T / 10 leaves both short (rms 0.8, E[z^2] 2.0 here against 1.45)
+    dt, n, tau, pairs = 0.5, 1200, 100.0, 150
+    x = _ar1(np.random.default_rng(11), (pairs, 2 * n), np.exp(-dt / tau))
+    first, err, z2 = [], {"cap": [], "T/10": []}, {"cap": [], "T/10": []}
+    for xi in x:
+        w = (xi[:n], xi[n:])
+        eb = [float(stats.block_error(stats.block_means(v, 10))) for v in w]
+        taus, fac = zip(*(stats.error_factor(v, dt, 10) for v in w))
+        t10 = [stats.block_error_factor(min(t, n * dt / 10), n * dt / 10, 10) for t in taus]
+        d = w[1].mean() - w[0].mean()
+        first.append(w[0].mean())
+        for k, f in (("cap", fac), ("T/10", t10)):
+            err[k].append(eb[0] * f[0])
+            z2[k].append(d ** 2 / ((eb[0] * f[0]) ** 2 + (eb[1] * f[1]) ** 2))
+    rms = {k: np.sqrt(np.mean(np.square(v))) / np.std(first) for k, v in err.items()}
+    assert stats.RESOLVED == pytest.approx(1 / 6)
+    assert 0.85 < rms["cap"] < 1.15 and rms["T/10"] < 0.85
+    assert 0.7 < np.mean(z2["cap"]) < 1.6 < np.mean(z2["T/10"])
+
+
 def test_block_error_factor_restores_the_true_scatter_of_means():
     # 10 blocks of 60 t0 of a series correlated over 100 t0 (the chute's drifts): block errors
     # are ~2x too small, and the factor corrects them to the scatter between realisations

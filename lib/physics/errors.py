@@ -1,7 +1,11 @@
 """The error model: how a single run's stated errors are made to cover run-to-run scatter.
 
 A chute run's errors start as block errors of its averaging window (lib.physics.stats), widened for
-the flow's correlation time (lib.physics.profiles.widen_errors). Whether that covers the scatter
+the flow's correlation time by :func:`widen`, the one rule every reader of a run applies (the
+reader lib.run.h5schema.read_run, the flow summary lib.run.summary, the precision test during
+a run lib.run.runfiles.i_d_from and the sub-windows of lib.study.benchmark). Whether the
+widened errors hold from one window of a flow to the next is measured by the extensions of
+law points (docs/study.md, "extensions"); whether they cover the scatter
 between independent runs of one scene is measured with replicas (docs/benchmark.md,
 "Seed-to-seed scatter"; lib.study.replicas). :func:`honest` applies the correction that measurement
 chose, in one place, to every error of a flow summary (lib.run.summary) and to the precision
@@ -17,7 +21,10 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["MODEL", "FLOOR", "honest", "honest_error", "honest_ratio_error", "precision_reached"]
+from lib.physics import stats
+from lib.physics.profiles import widen_errors
+
+__all__ = ["MODEL", "FLOOR", "widen", "honest", "honest_error", "honest_ratio_error", "precision_reached"]
 
 #: relative floor per flow-summary quantity (names of lib.run.h5schema.SUMMARY); quantities not
 #: listed keep their widened block errors. Calibrated on the committed replicas
@@ -31,14 +38,29 @@ FLOOR: dict[str, float] = {
     "vx_mean": 0.032,
     "D_central": 0.0051,
     "y_large": 0.019,
-    "vx_surface": 0.03,
+    "vx_surface": 0.029,
     "vx_slip": 0.058,
 }
 
 #: name of the model in force, stored with every summary (``/summary`` attribute error_model);
 #: a stored summary made under another model is recomputed by lib.run.summary.of
-MODEL = "correlation-widened blocks" + ("".join(f"; {q} floor {f:g}" for q, f in FLOOR.items())
-                                        if FLOOR else "")
+MODEL = (f"correlation-widened blocks (tau resolved to T/{1 / stats.RESOLVED:g})"
+         + "".join(f"; {q} floor {f:g}" for q, f in FLOOR.items()))
+
+
+def widen(profiles, timeseries):
+    """``profiles`` (lib.physics.profiles.Profiles, or None) with errors widened for the
+    correlation of the flow over their window: the factor of the mean-velocity record
+    ``timeseries['vx_mean']`` (sampled at ``timeseries['t']``, t0) by
+    lib.physics.stats.error_factor (the blocking curve of Flyvbjerg & Petersen, J. Chem. Phys.
+    91, 461, 1989, fitted with exponential correlation; tau resolved up to a sixth of the
+    window), applied by lib.physics.profiles.widen_errors (idempotent: widening twice does not
+    compound). The mean velocity is the one densely sampled record of a result that moves with
+    the central <I_D> (its blocks and those of I_D correlate at 0.6-0.9 in slow flows); the
+    results keep I_D itself only per averaging block (10), too few for a correlation time."""
+    if profiles is None:
+        return None
+    return widen_errors(profiles, timeseries["t"], timeseries["vx_mean"])
 
 
 def honest_error(quantity: str, value: float, err: float) -> float:

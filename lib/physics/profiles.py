@@ -120,9 +120,10 @@ def widen_errors(profiles, t, vx_mean):
     Block errors assume blocks longer than the correlation time; the chute's slow drifts
     (~100 t0, docs/benchmark.md) are as long as the blocks of a few-hundred-t0 average. The
     mean-velocity record ``vx_mean`` (sqrt(g d_s), sampled at times ``t``, t0) over
-    [t_first, t_last] gives the factor (lib.physics.stats.error_factor, about 1.3-1.7 in chute runs),
+    [t_first, t_last] gives the factor (lib.physics.stats.error_factor, about 1.1-2.6 in chute runs),
     applied to every ``*_err`` and recorded in ``err_factor`` (so derived errors follow, and
     widening twice does not compound). Unchanged if there are no blocks or too few samples.
+    Which record widens a run's errors is lib.physics.errors.widen's rule.
     """
     if profiles.blocks is None:
         return profiles

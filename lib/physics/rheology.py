@@ -212,7 +212,7 @@ def flow_point(profiles, dr, margin=5.0) -> FlowPoint:
     """Summarise a ``Profiles`` (see the module docstring); ``margin`` in d_s (paper: 5).
 
     Errors are block errors of :func:`block_points` times ``profiles.err_factor``
-    (lib.physics.profiles.widen_errors: blocks shorter than the flow's correlation time understate
+    (lib.physics.errors.widen: blocks shorter than the flow's correlation time understate
     them). The central part is :func:`central_part`'s.
     """
     h, nu_bulk, central = central_part(profiles, margin)

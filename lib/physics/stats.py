@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["block_slices", "block_means", "block_error", "correlation_time", "block_error_factor", "error_factor",
-           "serial_factor"]
+           "serial_factor", "RESOLVED"]
 
 
 def block_slices(n_samples, n_blocks):
@@ -114,17 +114,33 @@ def block_error_factor(tau, block_len, n_blocks):
     return float(np.sqrt((n - 1) * v_all / (v_block - v_all)))
 
 
+#: the longest correlation time of a record of length T that :func:`error_factor` takes from
+#: :func:`correlation_time`, as a fraction of T: longer estimates count as T * RESOLVED
+RESOLVED = 1 / 6
+
+
 def error_factor(x, dt, n_blocks):
     """(tau, factor) for the block errors of a record ``x`` sampled every ``dt`` and averaged in
     ``n_blocks`` blocks: tau from :func:`correlation_time`, factor from
-    :func:`block_error_factor` with tau capped at a tenth of the record: estimates beyond that
-    scatter by factors of several (a record of 6 tau gives anything from 0.7 tau to 10 T), so
-    a longer correlation counts as T / 10 and the factor is then a lower bound (about 2 for 10
-    blocks). Multiply block errors of quantities that share the record's drifts by ``factor``."""
+    :func:`block_error_factor` with tau capped at :data:`RESOLVED` of the record T: estimates
+    beyond scatter by factors of several (a record of 6 tau gives anything from 0.7 tau to
+    10 T), so a longer correlation counts as T / 6 and the factor is then a lower bound (2.1
+    for 10 blocks). Multiply block errors of quantities that share the record's drifts by
+    ``factor``.
+
+    The cap is the one whose errors are right for the slowest law points (T / tau = 4-10).
+    Measured on exponentially correlated records (T = 600, dt = 0.5, 10 blocks, 400 records
+    per case), the rms widened error over the true scatter of the mean at T / tau = 40, 20,
+    10, 6, 4 is 1.10, 1.26, 1.18, 0.95, 0.83 with the cap at T / 6, and 1.09, 1.18, 0.99,
+    0.78, 0.68 with it at T / 10; at T / 4 it is 1.31 and 1.34 at
+    T / tau = 20 and 10, too wide for flows whose tau is resolved. For successive windows of
+    one record (the extensions of law points), the mean z^2 of their difference is 1.09,
+    1.24, 1.79 at T / tau = 10, 6, 4 with the cap at T / 6 against 1.35, 1.67, 2.50 at
+    T / 10; tests/test_rheology_stats.py repeats a small version of both."""
     x = np.asarray(x, float)
     tau = correlation_time(x, dt)
     record = np.sum(np.isfinite(x)) * dt
-    return tau, block_error_factor(min(tau, record / 10), record / n_blocks, n_blocks)
+    return tau, block_error_factor(min(tau, RESOLVED * record), record / n_blocks, n_blocks)
 
 
 def serial_factor(resid):

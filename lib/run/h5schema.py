@@ -25,8 +25,9 @@ import h5py
 import numpy as np
 
 from lib.physics.cg import SUMS as CG_SUMS, CGSums
+from lib.physics import errors
 from lib.physics.params import SPEC
-from lib.physics.profiles import Profiles, widen_errors
+from lib.physics.profiles import Profiles
 from lib.run.frames import Frames
 from lib.physics.scene import Bed, Grains, Start
 
@@ -485,7 +486,7 @@ def read_attrs(path) -> dict:
 
 def read_run(path, widen=True) -> Run:
     """Read a file written by :func:`write_run`; profile errors are widened for the flow's
-    correlation (lib.physics.profiles.widen_errors: ``profiles.err_factor``, ``profiles.tau_vx``)
+    correlation (lib.physics.errors.widen: ``profiles.err_factor``, ``profiles.tau_vx``)
     unless ``widen`` is False (the plain block errors as stored, to write them back)."""
     with opened(path) as f:
         attrs = _root_attrs(f, path)
@@ -508,7 +509,7 @@ def read_run(path, widen=True) -> Run:
             # stored errors are plain block errors; what is read carries the correlation factor
             profiles = Profiles(**kw)
             if widen:
-                profiles = widen_errors(profiles, ts["t"], ts["vx_mean"])
+                profiles = errors.widen(profiles, ts)
     return Run(attrs=attrs, profiles=profiles, timeseries=ts, summary=summary, final=final)
 
 

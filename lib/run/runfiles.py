@@ -32,10 +32,10 @@ import zlib
 
 import numpy as np
 
-from lib.physics import contact, params, rheology
+from lib.physics import contact, errors, params, rheology
 from lib.run import h5schema, inputs, summary
 from lib.run.frames import FrameRecorder
-from lib.physics.profiles import ProfileAccumulator, widen_errors
+from lib.physics.profiles import ProfileAccumulator
 
 __all__ = ["checked_params", "check_out", "existing", "start_of_init", "InitStart",
            "read_result", "Checkpoints", "Saved", "resume_conflicts", "Clock", "assemble",
@@ -471,10 +471,10 @@ def guarded_write(out, write, need):
 
 def i_d_from(acc, series, p, t_from):
     """(<I_D>, its standard error) of the profiles in ``acc`` (lib.physics.profiles.ProfileAccumulator)
-    averaged from ``t_from`` (t0), errors widened for the correlation of ``series``' v_x as
-    every reader of the result sees them: the numbers lib.run.runpolicy's precision test needs."""
-    pr = widen_errors(acc.result(p["nBlocks"], t_from=t_from), np.asarray(series["t"], float),
-                      np.asarray(series["vx_mean"], float))
+    averaged from ``t_from`` (t0), errors widened for the correlation of the time ``series`` as
+    every reader of the result sees them (lib.physics.errors.widen): the numbers
+    lib.run.runpolicy's precision test needs."""
+    pr = errors.widen(acc.result(p["nBlocks"], t_from=t_from), series)
     fp = rheology.flow_point(pr, p["Dr"])
     return fp.I_D, fp.I_D_err
 

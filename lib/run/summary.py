@@ -9,7 +9,7 @@ means over margin <= y <= H - margin (paper, section 3: margin = 5 d_s). The sur
 is v_x of the highest bin whose solid fraction is at least half the bulk one; the basal slip
 is v_x of the lowest bin (0 <= y < binWidth: the grains touching the bed); y_large is the
 large grains' mass centre. Errors are block errors widened for the flow's correlation
-(lib.physics.profiles.widen_errors, lib.physics.stats.error_factor), then by the error model of
+(lib.physics.errors.widen), then by the floors of the error model
 :data:`ERROR_MODEL` (lib.physics.errors).
 """
 from __future__ import annotations
@@ -19,7 +19,6 @@ import math
 import numpy as np
 
 from lib.physics import errors, rheology, stats
-from lib.physics.profiles import widen_errors
 
 __all__ = ["flow_summary", "of", "precision_error", "averaging_window", "ERROR_MODEL"]
 
@@ -65,8 +64,7 @@ def flow_summary(run, honest=True) -> dict:
     not exist: no profiles, no large grains, too few samples), errors through the error model
     (lib.physics.errors.honest) unless ``honest`` is False (the correlation-widened block errors)."""
     a, pr, ts = run.attrs, run.profiles, run.timeseries
-    if pr is not None:              # as every reader sees them (idempotent: read_run widened)
-        pr = widen_errors(pr, ts["t"], ts["vx_mean"])
+    pr = errors.widen(pr, ts)       # as every reader sees them (idempotent: read_run widened)
     t_from, t_to = averaging_window(a, pr)
     n_blocks = int(a["nBlocks"])
     factor = pr.err_factor if pr is not None else 1.0

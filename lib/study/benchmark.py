@@ -23,9 +23,9 @@ import math
 
 import numpy as np
 
-from lib.physics import rheology, stats
+from lib.physics import errors, rheology, stats
 from lib.run import summary
-from lib.physics.profiles import Profiles, widen_errors
+from lib.physics.profiles import Profiles
 
 __all__ = ["SCALARS", "scalar_deviation", "profile_l2", "compare", "sub_window"]
 
@@ -115,7 +115,7 @@ def sub_window(run, first, count):
 
     The averaging window of ``run`` is cut into nBlocks equal blocks (``profiles.blocks``);
     the sub-window's profiles are the mean of the chosen blocks and its errors come from their
-    spread (so ``count`` >= 2), widened by lib.physics.profiles.widen_errors over the sub-window; its
+    spread (so ``count`` >= 2), widened by lib.physics.errors.widen over the sub-window; its
     time series keeps what precedes the sub-window's end, with ``t_avg_from`` at its start and
     nBlocks = ``count``. This measures the error of a
     shorter averaging time on one long run (the error against tAvg).
@@ -138,6 +138,6 @@ def sub_window(run, first, count):
     t = np.asarray(run.timeseries["t"])
     keep = t <= t_to + 1e-9
     ts = {k: np.asarray(v)[keep] for k, v in run.timeseries.items()}
-    sub = widen_errors(sub, ts["t"], ts["vx_mean"])       # the sub-window's own correlation
+    sub = errors.widen(sub, ts)                           # the sub-window's own correlation
     attrs = dict(run.attrs, t_avg_from=t_from, nBlocks=count, tAvg=t_to - t_from)
     return dataclasses.replace(run, attrs=attrs, profiles=sub, timeseries=ts)
