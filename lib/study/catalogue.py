@@ -46,16 +46,8 @@ __all__ = ["ROLES", "Entry", "Catalogue", "read", "entry", "of_files", "role_of"
 ROLES = params.ROLES
 
 
-def why_unusable(attrs, has_profiles=True):
-    """'' if a result is a measured steady flow (complete, 'steady', with profiles), else why
-    not: the one filter of every analysis that takes mixture points from chute results."""
-    if attrs.get("status") != "complete":
-        return f"status {attrs.get('status')!r}"
-    if attrs.get("steady") != "steady":
-        return f"flow {attrs.get('steady')!r}"
-    if not has_profiles:
-        return "no profiles"
-    return ""
+#: '' for a measured steady flow, else why not (lib.study.results.why_unusable)
+why_unusable = results.why_unusable
 
 
 def continues_at_its_slope(attrs):

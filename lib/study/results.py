@@ -21,9 +21,21 @@ import numpy as np
 from lib.run import h5schema, inputs, summary
 from lib.physics.scene import Bed, Grains, Start
 
-__all__ = ["finished", "kind_of", "state", "run_status", "complete", "failed_before",
+__all__ = ["why_unusable", "finished", "kind_of", "state", "run_status", "complete", "failed_before",
            "outcome", "ran_to_end", "upgraded", "start_to_npz", "start_from_npz", "bring", "sizes",
            "unreadable", "tracked", "committed_problem"]
+
+
+def why_unusable(attrs, has_profiles=True):
+    """'' if a result is a measured steady flow (complete, 'steady', with profiles), else why
+    not: the one filter of every analysis that takes mixture points from chute results."""
+    if attrs.get("status") != "complete":
+        return f"status {attrs.get('status')!r}"
+    if attrs.get("steady") != "steady":
+        return f"flow {attrs.get('steady')!r}"
+    if not has_profiles:
+        return "no profiles"
+    return ""
 
 
 def kind_of(path):
@@ -66,7 +78,6 @@ def run_status(path):
 
 def complete(path):
     """True for a complete ramp, or a complete chute run that is a measured steady flow."""
-    from lib.study.catalogue import why_unusable
     kind, status, attrs = state(path)
     return status == "complete" and (kind == "ramp" or not why_unusable(attrs))
 
@@ -81,7 +92,6 @@ def outcome(path):
     (lib.study.frictionmethods.plan): None (no finished run there), 'steady' (a measured steady
     flow), 'unsteady' (complete and still flowing, but no steady state by its cap: it drifts or
     oscillates slower than the detector's span), or 'lost' (failed, stopped, no profiles)."""
-    from lib.study.catalogue import why_unusable
     from lib.study.frictionmethods import LOST, STEADY, UNSTEADY
     kind, status, attrs = state(path)
     if kind != "run" or status is None:
