@@ -159,7 +159,7 @@ def _law_fit(points, point_of):
     return rows[0] if rows else None
 
 
-def target_plan(sources, paths, run_name):
+def target_plan(sources, paths, run_name, stop=None):
     """{mixture key: [lib.study.frictionmethods.Job]}: what brings the method-c law of each source
     to the targets (``campaigns/friction --to-targets``). Nothing for a law that meets them
     with all its points (extensions included: the plan ends as soon as it does); else, in
@@ -174,7 +174,8 @@ def target_plan(sources, paths, run_name):
 
     ``sources`` are the laws' start results [(path, attrs)] as campaigns/friction takes them;
     ``paths`` the results of their folder; ``run_name`` the campaign's naming rule
-    (lib.campaigns.batch.result_name)."""
+    (lib.campaigns.batch.result_name); ``stop`` the runs' settings below the start slope
+    (lib.study.frictionmethods.law_run)."""
     points, extended = {}, set()
     for path in paths:
         kind, _, attrs = results.state(path)
@@ -200,9 +201,9 @@ def target_plan(sources, paths, run_name):
         # plan goes a round lower only once this list is empty
         ext = frictionmethods.extensions(
             [(p, a) for p, a in own if os.path.basename(p) not in extended],
-            own_law["phi_err"], own_law["b_err"], run_name)
+            own_law["phi_err"], own_law["b_err"], run_name, stop)
         for steps in itertools.count(1):
-            low = frictionmethods.below(src, src_attrs, run_name, steps)
+            low = frictionmethods.below(src, src_attrs, run_name, steps, stop)
             plan[key].append(low)
             ended = results.outcome(os.path.join(os.path.dirname(src), low.out))
             if ended is None:

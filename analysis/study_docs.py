@@ -19,7 +19,6 @@ import glob
 import math
 import os
 import re
-import subprocess
 import sys
 import tempfile
 
@@ -561,9 +560,10 @@ def estimate_block(table=PAPER_TABLE):
     which chain the critical path is: the numbers follow the table and the results instead of
     being copied."""
     def estimate(*args):
-        out = subprocess.run([sys.executable, os.path.join(ROOT, "campaigns", "estimate"), table,
-                              *args], capture_output=True, text=True, check=True).stdout
-        return out.strip().splitlines()[-3:]
+        from lib.campaigns import estimate as plan_cost    # what campaigns/estimate prints
+        cores = int(args[args.index("--cores") + 1])
+        return plan_cost.table_lines(table, cores, laws="--laws" in args,
+                                     ramps="--ramps" in args)[-3:]
 
     lines = []
     for extra in (["--laws"], ["--laws", "--ramps"]):

@@ -22,6 +22,7 @@ from tests.one_node_slurm import Cluster, Unavailable
 
 RUN = os.path.join(ROOT, "campaigns", "run")
 STATUS = os.path.join(ROOT, "campaigns", "status")
+REPRODUCE = os.path.join(ROOT, "campaigns", "reproduce")
 SMOKE = os.path.join(ROOT, "campaigns", "smoke.table")
 #: rows long enough to be interrupted one after the other (~15 s of a core each), checkpointing every chunk of 1 %
 LONG_ROWS = ("Dr Sr theta H L detectSteady tEnd tAvg sampleEvery kn progressEvery seed\n"
@@ -70,9 +71,9 @@ def test_limits_from_the_rows_costs():
     rows = [(f"r{i}", batch.job_params(row)) for i, (_, row) in
             enumerate(batch.read_table(os.path.join(ROOT, "campaigns", "paper.table")))]
     rate = cost.calibrated_rate()
-    cost = {n: cost.job_cost(p, rate)[2] for n, p in rows}
+    costs = {n: cost.job_cost(p, rate)[2] for n, p in rows}
     lim = slurm.limits(rows, {n for n, _ in rows})
-    assert lim["time_s"] == slurm.choose_time(max(cost.values()), lim["lead_s"])
+    assert lim["time_s"] == slurm.choose_time(max(costs.values()), lim["lead_s"])
     assert lim["ramps"] is None and lim["lead_s"] > slurm.MIN_LEAD
     ramp = dict(theta=17, to=23, rate=0.001, window=20)
     lim = slurm.limits(rows, {"r0"}, "2:00:00", ramp)
@@ -926,3 +927,103 @@ def test_lock_held_sees_a_live_holder_only(tmp_path):
         holder.kill()
         holder.wait()
     assert not runcontrol.lock_held(out)
+
+
+#: a reduced study of tiny scenes (seconds a run): the mono layer and two mixtures at 18 deg
+#: (a start slope), their law runs and rounds to the targets at the scale of the scene
+TINY_STUDY = ("Dr Sr theta H L detectSteady tEnd tAvg sampleEvery seed\n"
+              "1 0 18 8 15 0 20 10 0.5 1\n"
+              "2 0.5 = = = = = = = =\n"
+              "2 0.75 = = = = = = = =\n")
+TINY_LAWS = '{"tEnd": 20.0, "tAvg": 10.0, "detectSteady": 0, "sampleEvery": 0.5}'
+
+
+def _chute_runs_of(out):
+    """Pids of the chute.py processes running a row of the results folder ``out``."""
+    want = f"YADE_BATCH={out}/slurm/".encode()
+    pids = []
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                env = open(f"/proc/{d}/environ", "rb").read().split(b"\0")
+                cmd = open(f"/proc/{d}/cmdline", "rb").read()
+            except OSError:
+                continue
+            if b"chute.py" in cmd and any(e.startswith(want) for e in env):
+                pids.append(int(d))
+    return pids
+
+
+@pytest.mark.slurm
+@pytest.mark.yade
+def test_reproduce_slurm_runs_the_whole_study_in_rounds_as_the_local_path(cluster, tmp_path):
+    """campaigns/reproduce --slurm from an empty folder on a reduced study of tiny scenes: the
+    rows, the law runs with afterok on their start (the mono layer's start is no steady flow:
+    its law runs are not run), the rounds to the targets planned by planning jobs as results
+    come in, the aggregation at the end. One run is SIGKILLed (the next round submits it again)
+    and one preempted (SLURM requeues it, it resumes). The same results as the local path
+    (campaigns/run, campaigns/friction --to-targets); submitting again submits nothing."""
+    table = tmp_path / "tiny.table"
+    table.write_text(TINY_STUDY)
+    out, ref = tmp_path / "slurm", tmp_path / "local"
+    t0 = time.time()
+    res = inside(cluster, REPRODUCE, "--slurm", "--no-docs", "--law-settings", TINY_LAWS,
+                 str(table), str(out))
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "planning job" in res.stdout and "--dependency=afterok" in "".join(
+        p.read_text() for p in (out / "slurm").glob("*-array.sbatch"))
+    seen, killed, preempted = [], None, False
+    deadline = time.time() + 900
+    while time.time() < deadline:
+        jobs = slurm.parse_squeue(inside(cluster, "squeue", "-h", "-r", "-o",
+                                         slurm.SQUEUE_FORMAT).stdout)
+        seen.append(jobs)
+        runs = _chute_runs_of(out)
+        if killed is None and runs and any(
+                n.startswith("chute-Dr2") for n in os.listdir(out) if n.endswith(".h5")):
+            os.kill(runs[0], 9)             # a law-run round is going: kill one of its runs
+            killed = time.time()
+        elif killed and not preempted and runs and time.time() > killed + 5:
+            r = inside(cluster, "sbatch", "--parsable", "-p", "urgent", "-c",
+                       str(cluster.cpus), "-o", "/dev/null", "--wrap", "sleep 1")
+            assert r.returncode == 0, r.stderr
+            preempted = True
+        if not jobs and len(seen) > 3:
+            time.sleep(3)
+            if not slurm.parse_squeue(inside(cluster, "squeue", "-h", "-r", "-o",
+                                             slurm.SQUEUE_FORMAT).stdout):
+                break
+        time.sleep(0.5)
+    elapsed = time.time() - t0
+    assert killed and preempted
+    st = inside(cluster, STATUS, str(out))
+    assert st.returncode == 0, st.stdout + st.stderr
+    got = dict(ln.split(None, 1) for ln in st.stdout.strip().splitlines())
+    mono_laws = [n for n in got if n.startswith("chute-Dr1-Sr0-theta2") or
+                 n.startswith("chute-Dr1-Sr0-theta19")]
+    assert mono_laws and all(got[n].startswith("not run: its start state") for n in mono_laws)
+    assert [k for k, v in got.items() if v == "complete" and k.startswith("aggregation")]
+    rows = {k: v for k, v in got.items() if k.startswith("chute-") and k not in mono_laws}
+    assert all(v == "complete" for v in rows.values()), st.stdout
+    recs = jobcomp(cluster)
+    assert "PREEMPTED" in {r["JobState"] for r in recs}
+    # the local path on the same table and the same plan
+    for cmd in ([RUN, str(table), "--out", str(ref)],
+                [os.path.join(ROOT, "campaigns", "friction"), "--table", str(table), "--dir",
+                 str(ref), "--to-targets", "--law-settings", TINY_LAWS]):
+        r = subprocess.run(["/usr/bin/python3", *cmd], cwd=ROOT, capture_output=True,
+                           text=True, timeout=900)
+        assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    names = sorted(f for f in os.listdir(ref) if f.endswith(".h5"))
+    assert names == sorted(f for f in os.listdir(out) if f.endswith(".h5"))
+    assert any(n.endswith("-extended.h5") for n in names)
+    resumed = [n for n in names if "resumed from" in (out / "logs" / (n[:-3] + ".log")).read_text()]
+    differ = [n for n in names if same_results(out / n, ref / n)]
+    assert set(differ) <= set(resumed), (differ, resumed)
+    print(f"reduced study through SLURM: {elapsed:.0f} s, {len(names)} results, "
+          f"{len(slurm.planning_jobs(slurm.read_record(str(out))))} planning jobs; resumed "
+          f"{resumed}, differing from the local path {differ}")
+    again = inside(cluster, REPRODUCE, "--slurm", "--no-docs", "--law-settings", TINY_LAWS,
+                   str(table), str(out))
+    assert again.returncode == 0 and "nothing to submit" in again.stdout, again.stdout
+    assert "submitted: array" not in again.stdout

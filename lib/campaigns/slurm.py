@@ -54,7 +54,7 @@ from lib.run.runcontrol import STOP_MARK
 from lib.study import cost
 
 __all__ = ["parse_time", "format_time", "array_spec", "checkpoint_lead", "choose_time", "limits",
-           "array_script", "ramp_script", "final_script", "submit", "parse_squeue",
+           "array_script", "ramp_script", "final_script", "round_script", "docs_script", "submit", "parse_squeue",
            "parse_jobcomp", "parse_exit_record", "parse_start_record", "latest_exit",
            "classify", "wall_time", "critical_chain", "queue", "SlurmError"]
 
@@ -204,7 +204,7 @@ def _setup_lines(setup, on_fail):
 
 
 def array_script(*, root, out, jobs_table, names, array, time_s, lead_s, partition=None,
-                 extra=(), setup=(), python="/usr/bin/python3", pack=1):
+                 extra=(), setup=(), python="/usr/bin/python3", pack=1, steady_starts=None):
     """The sbatch script of one campaign submission: rows k*pack … k*pack + pack - 1 of
     ``names`` (the order of the rows of ``jobs_table``, a yade-batch table of the campaign's
     pending jobs) run in array task k, each as yade-batch runs a line (``YADE_BATCH=TABLE:LINE``)
@@ -220,9 +220,17 @@ def array_script(*, root, out, jobs_table, names, array, time_s, lead_s, partiti
     get it from SLURM as well, and does not requeue, so a user's ``scancel`` ends the task with
     its checkpoint kept, and SLURM itself requeues the task after a preemption in
     ``PreemptMode=REQUEUE`` and after ``scontrol requeue``. A row whose run ended in an
-    earlier attempt of the task (complete, refused or broken) is not run again."""
+    earlier attempt of the task (complete, refused or broken) is not run again.
+
+    ``steady_starts``: None, or one start state (a result path) per row of ``names``: the row
+    runs only if that start is a measured steady flow (lib.study.results.complete), as
+    campaigns/friction plans a law only from one; else its exit record says so (stage
+    ``start``, exit 0) and the row is not run: a law run submitted with ``afterok`` on its
+    start before that start had ended."""
     _check_extra(extra)
     _check_setup(setup)
+    if steady_starts is not None and len(steady_starts) != len(names):
+        raise SlurmError("steady_starts must give one start state per row")
     if pack < 1:
         raise SlurmError(f"--pack must be at least 1, got {pack}")
     q = shlex.quote
@@ -231,6 +239,14 @@ def array_script(*, root, out, jobs_table, names, array, time_s, lead_s, partiti
                           [f"#SBATCH --array={array}", "#SBATCH --requeue",
                            f"#SBATCH --signal=B:USR1@{lead_s}"], cpus=pack)
     listed = " \\\n    ".join(q(n) for n in names)
+    starts = " ".join(q(x) for x in steady_starts or ())
+    check = (f"""    # a law run whose start ended without a steady flow is not run (no law from it)
+    if [ -n "${{STARTS[$r]:-}}" ] && ! (cd "$ROOT" && {q(python)} -c 'import sys; from lib.study import results; sys.exit(0 if results.complete(sys.argv[1]) else 1)' "${{STARTS[$r]}}"); then
+        echo "=== start state ${{STARTS[$r]}} is not a steady flow: not run (no law from it)" >> "$DIR/logs/$name.log"
+        record "$DIR/slurm/tasks/$name.exit" 0 start
+        continue
+    fi
+""" if steady_starts else "")
     body = f"""
 # Array task k runs rows k*PACK ... k*PACK+PACK-1 of the yade-batch table below, each exactly
 # as yade-batch runs a line (YADE_BATCH=TABLE:LINE, one thread, in the results directory),
@@ -241,6 +257,7 @@ JOBS={q(jobs_table)}
 PACK={pack}
 NAMES=(
     {listed})
+STARTS=({starts})
 k=${{SLURM_ARRAY_TASK_ID:?submit this script with sbatch}}
 task="${{SLURM_ARRAY_JOB_ID:-}}_$k"
 stop=
@@ -267,7 +284,7 @@ for r in "${{rows[@]}}"; do
     # ended in an earlier attempt of this task (complete, refused or broken: its result or its
     # refusal stands), not again; a row stopped (4), killed or not written (5) goes on
     if grep -qsE "^exit=(0|2|3) .* array=$task " "$DIR/slurm/tasks/$name.exit"; then continue; fi
-    log="$DIR/logs/$name.log"
+{check}    log="$DIR/logs/$name.log"
     echo "=== SLURM job ${{SLURM_JOB_ID:-}} (task $task), start $((${{SLURM_RESTART_COUNT:-0}} + 1)), $(date -u +%Y-%m-%dT%H:%M:%SZ) on $(hostname)" >> "$log"
     attempt "$DIR/slurm/tasks/$name.start"
     marks[$r]=$(grep -c {q(STOP_MARK)} "$log")
@@ -373,6 +390,84 @@ code=$?
 exit "$code"
 """
     return "\n".join(head) + "\n" + body
+
+
+def round_script(*, root, out, command, dependency, time_s=600, partition=None, extra=(),
+                 setup=(), python="/usr/bin/python3"):
+    """sbatch script of a planning job: after ``dependency`` (``afterany`` on the jobs of the
+    round before) it runs ``command`` (campaigns/friction --slurm: it plans the next round of
+    the study from the results that have come in, submits it with its own planning job after
+    it, or, once nothing is left, the aggregation and docs). One core, minutes at most; its
+    exit record is DIR/slurm/tasks/plan-<job id>.exit."""
+    _check_extra(extra)
+    _check_setup(setup)
+    q = shlex.quote
+    more = [f"#SBATCH --dependency={dependency}"] if dependency else []
+    head = _sbatch_header(f"plan:{os.path.basename(out)}", f"{out}/logs/slurm-plan-%j.out",
+                          time_s, partition, extra, more)
+    rec = q(out + "/slurm/tasks") + '/plan-"${SLURM_JOB_ID:-}".exit'
+    body = f"""
+# Plans the study's next round from the results so far and submits it (campaigns/friction
+# --slurm, written by campaigns/reproduce --slurm).
+mkdir -p {q(out + '/slurm/tasks')}
+{_setup_or_record(setup, rec)}
+set -u
+cd {q(root)} || exit 2
+{' '.join(q(c) for c in command)}
+code=$?
+{_exit_record(rec)}
+exit "$code"
+"""
+    return "\n".join(head) + "\n" + body
+
+
+def docs_script(*, root, out, time_s=3600, partition=None, extra=(), setup=(),
+                python="/usr/bin/python3", docs=True):
+    """sbatch script of the study's last job: campaigns/aggregate on ``out``, then (``docs``)
+    analysis/study_docs.py from it (docs/study.md, docs/study/, the replica table); exit
+    record DIR/slurm/tasks/final.exit."""
+    _check_extra(extra)
+    _check_setup(setup)
+    q = shlex.quote
+    head = _sbatch_header(f"docs:{os.path.basename(out)}", f"{out}/logs/slurm-final-%j.out",
+                          time_s, partition, extra)
+    rec = q(f"{out}/slurm/tasks/final.exit")
+    then = (f" && \\\n    {python} {q(root + '/analysis/study_docs.py')} {q(out)}"
+            if docs else "")
+    body = f"""
+# Aggregation and the study's docs once every run of the study has ended
+# (campaigns/reproduce --slurm).
+mkdir -p {q(out + '/slurm/tasks')}
+{_setup_or_record(setup, rec)}
+set -u
+cd {q(root)} || exit 2
+{python} {q(root + '/campaigns/aggregate')} {q(out)}{then}
+code=$?
+{_exit_record(rec)}
+exit "$code"
+"""
+    return "\n".join(head) + "\n" + body
+
+
+def record_round(out, stamp, plan=None, final=None, note=""):
+    """Add a planning job or the study's last job (aggregation, docs) to DIR/slurm/campaign.json
+    (a submission without rows), so that campaigns/status lists it."""
+    rec = read_record(out)
+    rec["submissions"].append({"stamp": stamp, "table": None, "array": None, "tasks": [],
+                               "ramps": {}, "final": final, "plan": plan, "note": note,
+                               "pack": 1})
+    write_json(os.path.join(out, RECORD), rec)
+    return rec
+
+
+def planning_jobs(record):
+    """Job ids of the planning jobs of a campaign directory, first to last."""
+    return [sub["plan"] for sub in record["submissions"] if sub.get("plan")]
+
+
+def submissions_of(record, name):
+    """How many times the row ``name`` was submitted (each submission's tasks)."""
+    return sum(name in sub.get("tasks", []) for sub in record["submissions"])
 
 
 def submit(script_path, run=subprocess.run):
@@ -563,6 +658,8 @@ def classify(result_status, queued, exit_record=None, submitted=True, checkpoint
     kept = "; checkpoint kept: submitting again resumes it" if checkpoint else ""
     if exit_record is not None:
         code, stop = exit_record["exit"], exit_record.get("stop", "")
+        if exit_record.get("stage") == "start":
+            return "not run: its start state is not a steady flow (no law from it)"
         if exit_record.get("stage") == "setup":
             return f"failed: a --setup line failed (exit {code}), the run did not start{where}"
         if code == 0:
@@ -696,17 +793,24 @@ def task_ids(record):
 
 
 def dependent_jobs(record):
-    """[(label, job id, exit-record name)] of the ramp jobs and the figures job: each ramp's
-    latest job over all submissions (a later submission without --with-ramps does not hide
-    the ramps submitted before), then the latest figures job."""
-    ramps, final = {}, None
+    """[(label, job id, exit-record name)] of the ramp jobs, the planning job and the figures
+    job: each ramp's latest job over all submissions (a later submission without --with-ramps
+    does not hide the ramps submitted before), the latest planning job (campaigns/reproduce
+    --slurm), then the latest figures job (or the study's aggregation and docs)."""
+    ramps, final, label = {}, None, "aggregation and figures"
     for sub in record["submissions"]:
         ramps.update(sub.get("ramps", {}))
-        final = sub.get("final") or final
+        if sub.get("final"):
+            final = sub["final"]
+            label = "aggregation and docs" if sub.get("note") == "docs" else \
+                "aggregation and figures"
     jobs = [(f"ramp {n}", j, f"ramp-{n[:-3] if n.endswith('.h5') else n}")
             for n, j in sorted(ramps.items())]
+    plans = planning_jobs(record)
+    if plans:       # the latest: the earlier ones have planned their round
+        jobs.append((f"planning, round {len(plans)}", plans[-1], f"plan-{plans[-1]}"))
     if final:
-        jobs.append(("aggregation and figures", final, "final"))
+        jobs.append((label, final, "final"))
     return jobs
 
 
@@ -722,7 +826,7 @@ def queued_rows(record, jobs):
 
 def plan(*, root, out, stamp, pending, all_names, time_s, lead_s, array_limit=None,
          partition=None, extra=(), setup=(), python="/usr/bin/python3", ramps=None,
-         ramp_time_s=None, figures=False, final_time_s=3600, pack=1):
+         ramp_time_s=None, figures=False, final_time_s=3600, pack=1, steady_starts=None):
     """The jobs of one submission, in submission order: [(key, script file, render(ids) ->
     script text, dependency keys)]. ``pending``: names of the rows to run, in the order of the
     submission's jobs table, ``pack`` rows to an array task; ``all_names``: every row's name
@@ -742,7 +846,8 @@ def plan(*, root, out, stamp, pending, all_names, time_s, lead_s, array_limit=No
         steps.append(("array", os.path.join(sdir, f"{stamp}-array.sbatch"),
                       lambda ids: array_script(root=root, out=out, jobs_table=jobs_table,
                                                names=pending, array=arr, time_s=time_s,
-                                               lead_s=lead_s, pack=pack, **common), []))
+                                               lead_s=lead_s, pack=pack,
+                                               steady_starts=steady_starts, **common), []))
     ramp_keys = []
     for src in (ramps or {}).get("sources", []):
         key = f"ramp:{src}"

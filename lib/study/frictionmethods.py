@@ -146,15 +146,17 @@ def continuation(run, folder, run_name):
     return Job(run.method, "run", p, run_name(p), (run.out,))
 
 
-def law_run(source, source_params, theta, run_name):
+def law_run(source, source_params, theta, run_name, stop=None):
     """Method c's steady run at ``theta`` (deg) from the start result ``source`` (its
-    parameters ``source_params``: the grain-defining ones are repeated), to STEADY_STOP."""
+    parameters ``source_params``: the grain-defining ones are repeated), to STEADY_STOP, or to
+    the chute parameters ``stop`` that replace it (a scene of a few grains whose law runs last
+    seconds, for tests of the machinery; not physics)."""
     grains = {k: source_params[k] for k in params.GRAIN_DEFINING if k in source_params}
-    p = dict(grains, theta=float(theta), init=source, **STEADY_STOP)
+    p = dict(grains, theta=float(theta), init=source, **(STEADY_STOP if stop is None else stop))
     return Job("c", "run", p, run_name(p), (os.path.basename(source),))
 
 
-def below(source, source_params, run_name, steps=1):
+def below(source, source_params, run_name, steps=1, stop=None):
     """The first step of a law short of TARGET (``campaigns/friction --to-targets``): a
     :func:`law_run` ``steps`` times BELOW degrees under its start slope, from its start state
     (analysis/friction_law.target_plan goes one step lower each time a law is still short
@@ -170,10 +172,10 @@ def below(source, source_params, run_name, steps=1):
     if not (isinstance(steps, int) and steps >= 1):
         raise ValueError(f"below: steps must be a whole number >= 1, got {steps!r}")
     return law_run(source, source_params, float(source_params["theta"]) - steps * BELOW,
-                   run_name)
+                   run_name, stop)
 
 
-def plan(source, source_params, run_name, methods="abc", outcome=lambda name: None):
+def plan(source, source_params, run_name, methods="abc", outcome=lambda name: None, stop=None):
     """The jobs of ``methods`` for the mixture whose steady THETA0 result is ``source`` (or,
     for a mixture that stops at THETA0, its steady result at the lowest slope where it flows,
     below SLOPES: the ramps then start there).
@@ -183,7 +185,7 @@ def plan(source, source_params, run_name, methods="abc", outcome=lambda name: No
     run from it must repeat: Dr, Sr, H, L, poly, seed); ``run_name(params) -> file name`` the
     campaign's naming rule (lib.campaigns.batch.result_name: a ``description`` names the result);
     ``outcome(file name)`` how that method-c result ended (lib.study.results.outcome: None not yet,
-    'steady', 'unsteady', 'lost'). A run that ended unsteady is followed by its
+    'steady', 'unsteady', 'lost'); ``stop`` the law runs' settings (:func:`law_run`). A run that ended unsteady is followed by its
     :func:`continuation`, which gives the slope's point; a slope whose run is lost, or whose
     continuation is not steady either, narrows the range (:func:`law_slopes`). Every method
     runs method c's slopes: the ramps go to the highest steady one and need its run (b's down
@@ -208,7 +210,7 @@ def plan(source, source_params, run_name, methods="abc", outcome=lambda name: No
         unsteady; True if the slope is lost: its run is, or its continuation ended unsteady
         too), each outcome read once."""
         if theta not in slope:
-            jobs = [law_run(source, source_params, theta, run_name)]
+            jobs = [law_run(source, source_params, theta, run_name, stop)]
             ended = outcome(jobs[0].out)
             if ended == UNSTEADY:
                 jobs.append(continuation(jobs[0], folder, run_name))
@@ -262,19 +264,26 @@ def extension(path, attrs, run_name, factor):
     return Job("c", "run", p, run_name(p), (os.path.basename(path),))
 
 
-def extensions(points, phi_err, b_err, run_name):
+def extensions(points, phi_err, b_err, run_name, stop=None):
     """The extensions (:func:`extension`) of every point of one law, whose fit has errors
     ``phi_err``, ``b_err``, that bring it to TARGET: each point averaged target_factor times
     as long, which divides every point's errors, and so the law's, by sqrt(target_factor).
     ``points`` are the law's steady chute results [(path, attrs)] other than extensions
-    (lib.study.catalogue.is_extension). [] for a law that meets TARGET."""
+    (lib.study.catalogue.is_extension). [] for a law that meets TARGET. ``stop``: the law
+    runs' settings that replace STEADY_STOP (:func:`law_run`, scenes for tests whose points
+    are far from the targets): an extension is then averaged over at most its ``tEnd``."""
     factor = target_factor(phi_err, b_err)
     if factor <= 1.0:
         return []
-    return [extension(path, attrs, run_name, factor) for path, attrs in points]
+    jobs = [extension(path, attrs, run_name, factor) for path, attrs in points]
+    if stop is not None and "tEnd" in stop:
+        jobs = [dataclasses.replace(j, params=dict(j.params, tEnd=min(j.params["tEnd"], stop["tEnd"]),
+                                                   tAvg=min(j.params["tAvg"], stop["tEnd"])))
+                for j in jobs]
+    return jobs
 
 
-def plan_folder(sources, directory, methods, run_name, outcome):
+def plan_folder(sources, directory, methods, run_name, outcome, stop=None):
     """Every job of ``methods`` for ``sources`` [(path, attributes)] of the results folder
     ``directory``, as their finished method-c runs there ended (:func:`plan`;
     ``outcome(path)``, lib.study.results.outcome): campaigns/friction re-plans with it after every
@@ -282,7 +291,7 @@ def plan_folder(sources, directory, methods, run_name, outcome):
     jobs = []
     for src, attrs in sources:
         jobs += plan(src, attrs, run_name, methods,
-                     outcome=lambda name: outcome(os.path.join(directory, name)))
+                     outcome=lambda name: outcome(os.path.join(directory, name)), stop=stop)
     return jobs
 
 

@@ -1,0 +1,257 @@
+"""What a campaign costs on N cores: the estimate of a table's jobs from the cost model
+(campaigns/estimate), the estimate of the study's plan as it is run (method c's law points
+and the rounds that bring each law to its targets, lib.study.catalogue's roles) and the
+discrete-event replay of the committed results' measured costs on N cores.
+
+The schedule is list scheduling with the longest remaining chain first
+(lib.campaigns.slurm.wall_time), as a cluster with N free cores runs a dependency graph: the
+wall time is never below the critical path, the longest chain of jobs that wait for one
+another, however many cores.
+"""
+from __future__ import annotations
+
+import math
+import os
+
+from lib.campaigns import batch, slurm
+from lib.physics import params
+from lib.run import h5schema
+from lib.study import catalogue, cost, frictionmethods, results
+
+__all__ = ["table_lines", "study_graph", "study_estimate", "study_lines", "TARGET_WALL_S",
+           "TARGET_CORE_H", "ROUND_S"]
+
+job_cost = cost.job_cost
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def continues(p):
+    """True if the row ``p`` continues its ``init=`` result at that result's slope
+    (lib.study.catalogue.is_continuation): a profile run, the start of the mixture's law."""
+    try:
+        theta = h5schema.read_run(p["init"]).attrs["theta"]
+    except (OSError, KeyError, ValueError):
+        return False            # not there yet: planned as a friction-law run would be
+    return catalogue.is_continuation(dict(p, init_theta=theta))
+
+
+def law_job(job):
+    """'law run at <theta> deg', or 'continued at <theta> deg' for a continuation (it shares
+    its run's slope): what a law job is called in the listing and the critical path."""
+    how = "continued at" if job.params.get("description") else "law run at"
+    return f"{how} {job.params['theta']:g} deg"
+
+
+
+def table_lines(table, cores=2, rate=None, laws=False, ramps=False, ramp_theta=17.0,
+                ramp_to=23.0, ramp_rate=0.001, left_dir=None):
+    """The lines campaigns/estimate prints for ``table`` (its docstring says what they are):
+    one per job, then the critical path, the totals and the SLURM settings. ValueError with
+    one line on bad input."""
+    out = []
+    calibrated = rate is None
+    if calibrated:
+        rate = cost.calibrated_rate()
+    elif rate <= 0:
+        raise ValueError(f"--rate must be positive, got {rate:g}")
+    if left_dir is not None and not os.path.isdir(left_dir):
+        raise ValueError(f"--left {left_dir!r} is not a results folder")
+
+    def left(p, path):
+        """Core-seconds still to pay for job ``p`` whose result would be ``path``."""
+        if left_dir is None:
+            return job_cost(p, rate)[2]
+        if results.state(path)[1] == "complete" or results.failed_before(path):
+            return 0.0
+        return batch.cost_left(p, path, rate)
+    if cores < 1:
+        raise ValueError(f"--cores must be at least 1, got {cores}")
+    costs, after, longest_chunk = {}, {}, 0.0
+    try:
+        rows = [(number, row, batch.job_params(row)) for number, row in batch.read_table(table)]
+        # a row that a later row continues (init= its result) starts no law: its continuation does
+        continued = {os.path.basename(p["init"]) for _, _, p in rows}
+        for number, row, p in rows:
+            n, steps, sec = job_cost(p, rate)
+            longest_chunk = max(longest_chunk, sec * p["progressEvery"])
+            path = os.path.join(left_dir or ".", batch.job_name(row, p) + ".h5")
+            sec = left(p, path)
+            costs[f"line {number}"] = sec
+            out.append(f"line {number}: Dr={p['Dr']:g} Sr={p['Sr']:g} theta={p['theta']:g} H={p['H']:g}: "
+                  f"{n} grains, {steps:.3g} steps (tEnd={p['tEnd']:g}), {sec / 3600:.2f} core-h"
+                  + (" (done)" if left_dir and sec == 0 else ""))
+            law_start = (laws and frictionmethods.is_start_slope(p["theta"])
+                         and os.path.basename(path) not in continued
+                         and (not p["init"] or continues(p)))
+            if law_start and left_dir and results.complete(path):
+                # planned from the result, as campaigns/friction plans it
+                src = os.path.join(os.path.relpath(os.path.abspath(left_dir), ROOT),
+                                   os.path.basename(path))
+                for job in frictionmethods.plan_folder(
+                        [(src, h5schema.read_run(path).attrs)], left_dir,
+                        frictionmethods.CAMPAIGN, batch.result_name, results.outcome):
+                    q = batch.job_params(batch.table_row(job.params))
+                    c = left(q, os.path.join(left_dir, job.out))
+                    costs[f"law {number} {law_job(job)}"] = c
+                    out.append(f"  {law_job(job)}: {c / 3600:.2f} core-h" + (" (done)" if c == 0 else ""))
+            elif law_start and not (left_dir and results.state(path)[1]):
+                # the run is not there yet: its law as campaigns/friction will plan it
+                for job in frictionmethods.plan(path, p, batch.result_name,
+                                                frictionmethods.CAMPAIGN):
+                    c = job_cost(params.validate(dict(job.params)), rate)[2]
+                    costs[f"law {number} {law_job(job)}"] = c
+                    after[f"law {number} {law_job(job)}"] = [f"line {number}"]
+                    out.append(f"  {law_job(job)}: {c / 3600:.2f} core-h after line {number}")
+            if ramps and abs(p["theta"] - ramp_theta) < 1e-6:
+                r = cost.ramp_cost(p, ramp_rate, ramp_to, rate)
+                costs[f"ramp {number}"] = r
+                after[f"ramp {number}"] = [f"line {number}"]
+                out.append(f"  ramp {p['theta']:g} -> {ramp_to:g} deg at {ramp_rate:g} deg/t0: "
+                      f"{r / 3600:.2f} core-h after line {number}")
+    except OSError as err:
+        raise ValueError(str(err)) from None
+    if not costs:
+        raise ValueError(f"{table} has no rows")
+    total = sum(costs.values())
+    wall, critical = slurm.wall_time(costs, after, cores)
+    chain = slurm.critical_chain(costs, after)
+    run_costs = [c for k, c in costs.items() if k.startswith("line")]
+    source = ("the median the committed runs reached, lib.study.cost.calibrated_rate" if calibrated
+              else "--rate")
+    out.append(f"at {rate:.3g} particle-steps/s per core ({source}); critical path: "
+          + " -> ".join(f"{j} ({costs[j] / 3600:.2f} h)" for j in chain))
+    out.append(f"{len(run_costs)} jobs{f' + {len(after)} after their runs' if after else ''}: "
+          f"{total / 3600:.2f} core-hours, about {wall / 3600:.2f} h wall on {cores} cores "
+          f"(at most; detectSteady=1 jobs stop earlier); critical path {critical / 3600:.2f} h")
+    # more cores than this cannot shorten the campaign below its critical path
+    useful = next(n for n in range(1, len(costs) + 1)
+                  if slurm.wall_time(costs, after, n)[0] <= critical * 1.0001)
+    lead = slurm.checkpoint_lead(longest_chunk)
+    out.append(f"SLURM: --time {slurm.format_time(slurm.choose_time(max(run_costs), lead))} covers the "
+          f"longest row at the cap (x1.25 + {lead} s checkpoint lead + 5 min); "
+          f"--array-limit {useful} reaches the critical path (more cores do not help)")
+    return out
+
+
+# --- the study's plan as it is run, and the replay of its committed results ---------------
+
+#: the study's target on a cluster: the whole paper from an empty folder in at most an hour
+#: of wall time on 64 cores, and at most 10 core-hours of work
+TARGET_WALL_S, TARGET_CORES, TARGET_CORE_H = 3600.0, 64, 10.0
+#: s, one planning job between two rounds (campaigns/friction --slurm: SLURM's start of a job
+#: after its dependency, then reading the folder and submitting; measured on the one-node
+#: test cluster, docs/cluster.md)
+ROUND_S = 30.0
+#: the roles of the plan that is run (method c and its rounds to the targets); ramps (methods
+#: a and b) are the comparison of methods, not the plan
+PLAN_ROLES = ("profile", "replica", "continued", "law", "law-continued", "below", "extension")
+
+
+def study_graph(entries, measure="wall", rate=None):
+    """({job: s}, {job: [jobs it waits for]}) of the plan that is run, from catalogue
+    ``entries`` (lib.study.catalogue) of the roles PLAN_ROLES.
+
+    ``measure``: 'wall' each result's measured wall time (its ``wall_time`` attribute, s);
+    'work' its work by the cost model at the time it reached (Entry.work, the calibrated rate
+    or ``rate``); 'cap' the cost model at its job's tEnd cap (what campaigns/estimate assumes
+    before a run has stopped). A job waits for its start state (Entry.start); a mixture's
+    run below its start slope (role 'below', lib.study.frictionmethods.below) for a planning
+    job after every law run of the mixture (the round that finds the law short), its
+    extensions for one after its first run below, a second run below for one after its
+    extensions (analysis/friction_law.target_plan's rounds); each planning job costs
+    ROUND_S and is named 'plan: ...'."""
+    if measure not in ("wall", "work", "cap"):
+        raise ValueError(f"measure must be wall, work or cap, got {measure!r}")
+    plan = [e for e in entries if e.kind == "run" and e.role in PLAN_ROLES]
+    names = {e.name + ".h5": e.name for e in plan}
+    costs, after = {}, {}
+    for e in plan:
+        if measure == "wall":
+            c = float(e.attrs.get("wall_time", math.nan))
+        elif measure == "work":
+            c = e.work if rate is None else cost.work_seconds(e.attrs, rate)
+        else:
+            p = params.defaults({s.name: e.attrs[s.name] for s in params.SPEC
+                                 if s.name in e.attrs})
+            c = cost.job_cost(p, rate or cost.calibrated_rate())[2]
+        costs[e.name] = c if math.isfinite(c) else 0.0
+        after[e.name] = [names[e.start]] if e.start in names else []
+    by_mix = {}
+    for e in plan:
+        by_mix.setdefault(e.mixture, []).append(e)
+    for mix, es in by_mix.items():
+        laws = [e.name for e in es if e.role in ("law", "law-continued")]
+        below = sorted((e for e in es if e.role == "below"), key=lambda e: -e.theta)
+        ext = [e.name for e in es if e.role == "extension"]
+        tag = params.mixture_name(*mix)
+        prev = laws
+        for k, b in enumerate(below):
+            key = f"plan: {tag} round {k + 1}"
+            costs[key], after[key] = ROUND_S, list(prev)
+            after[b.name].append(key)
+            if k == 0 and ext:
+                key = f"plan: {tag} extensions"
+                costs[key], after[key] = ROUND_S, [b.name]
+                for x in ext:
+                    after[x].append(key)
+                prev = ext
+            else:
+                prev = [b.name]
+        if ext and not below:
+            key = f"plan: {tag} extensions"
+            costs[key], after[key] = ROUND_S, list(laws)
+            for x in ext:
+                after[x].append(key)
+    return costs, after
+
+
+def study_estimate(entries, cores, measure="wall", rate=None):
+    """{'wall', 'critical', 'core_h', 'chain', 'jobs'} of the plan (:func:`study_graph`) on
+    ``cores`` cores: wall time and critical path (s), core-hours (the planning jobs left out),
+    the critical chain [(job, s)] first to last, the number of runs."""
+    costs, after = study_graph(entries, measure, rate)
+    wall, critical = slurm.wall_time(costs, after, cores)
+    chain = slurm.critical_chain(costs, after)
+    runs = {k: c for k, c in costs.items() if not k.startswith("plan: ")}
+    return {"wall": wall, "critical": critical, "core_h": sum(runs.values()) / 3600,
+            "chain": [(j, costs[j]) for j in chain], "jobs": len(runs)}
+
+
+def study_lines(folder, cores=(16, 64, 256), rate=None):
+    """The lines campaigns/estimate --study prints: for the committed results of ``folder``
+    (the paper's by default), the plan that is run by the cost model at the caps and at the
+    time each run reached, and the replay of the measured wall times, on each of ``cores``;
+    the critical chain (t0 and minutes of each run); the verdict against the target."""
+    cat = catalogue.read(folder)
+    by = {e.name: e for e in cat}
+    out = []
+    labels = {"cap": "cost model at the caps (before a run stops)",
+              "work": "cost model at the time each run reached (Entry.work)",
+              "wall": "replay of the measured wall times"}
+    res = {}
+    for measure in ("cap", "work", "wall"):
+        for n in cores:
+            r = res[measure, n] = study_estimate(cat, n, measure, rate)
+            out.append(f"{measure:4s} on {n:3d} cores: {r['wall'] / 3600:.2f} h wall, critical "
+                       f"path {r['critical'] / 3600:.2f} h, {r['core_h']:.1f} core-h "
+                       f"({r['jobs']} runs; {labels[measure]})")
+    for measure in ("work", "wall"):
+        chain = res[measure, cores[0]]["chain"]
+        steps = []
+        for j, s in chain:
+            e = by.get(j)
+            what = (f"{e.role} {params.mixture_name(*e.mixture)} {e.theta:g} deg, "
+                    f"{e.t_reached:.0f} t0" if e else j)
+            steps.append(f"{what}, {s / 60:.0f} min")
+        out.append(f"critical chain ({measure}): " + " -> ".join(steps))
+    r = res.get(("work", TARGET_CORES)) or study_estimate(cat, TARGET_CORES, "work", rate)
+    w = res.get(("wall", TARGET_CORES)) or study_estimate(cat, TARGET_CORES, "wall", rate)
+    t0 = sum(by[j].t_reached for j, _ in r["chain"] if j in by)
+    out.append(f"target: <= {TARGET_WALL_S / 3600:g} h wall on {TARGET_CORES} cores and <= "
+               f"{TARGET_CORE_H:g} core-h: the plan needs {r['wall'] / 3600:.2f} h "
+               f"({r['wall'] / TARGET_WALL_S:.1f}x; replayed {w['wall'] / 3600:.2f} h) and "
+               f"{r['core_h']:.1f} core-h ({r['core_h'] / TARGET_CORE_H:.1f}x); the floor is "
+               f"the critical chain, {t0:.0f} t0 of simulated time in a row "
+               f"({r['critical'] / 60:.0f} min at the calibrated rate), which no number of "
+               f"cores shortens")
+    return out
