@@ -938,10 +938,18 @@ TINY_STUDY = ("Dr Sr theta H L detectSteady tEnd tAvg sampleEvery seed\n"
 TINY_LAWS = '{"tEnd": 20.0, "tAvg": 10.0, "detectSteady": 0, "sampleEvery": 0.5}'
 
 
+def _docs_state():
+    """{path: mtime} of the generated docs (docs/study.md, docs/study/): --no-docs keeps them."""
+    paths = [os.path.join(ROOT, "docs", "study.md")] + [
+        os.path.join(ROOT, "docs", "study", f) for f in os.listdir(os.path.join(ROOT, "docs", "study"))]
+    return {p: os.path.getmtime(p) for p in paths}
+
+
 def _chute_runs_of(out):
-    """Pids of the chute.py processes running a row of the results folder ``out``."""
+    """{pid: the jobs-table line it runs} of the chute.py processes running a row of the
+    results folder ``out`` (a task's YADE_BATCH=TABLE:LINE)."""
     want = f"YADE_BATCH={out}/slurm/".encode()
-    pids = []
+    runs = {}
     for d in os.listdir("/proc"):
         if d.isdigit():
             try:
@@ -949,9 +957,14 @@ def _chute_runs_of(out):
                 cmd = open(f"/proc/{d}/cmdline", "rb").read()
             except OSError:
                 continue
-            if b"chute.py" in cmd and any(e.startswith(want) for e in env):
-                pids.append(int(d))
-    return pids
+            batch_of = [e[len(b"YADE_BATCH="):].decode() for e in env if e.startswith(want)]
+            if b"chute.py" in cmd and batch_of:
+                table, line = batch_of[0].rsplit(":", 1)
+                try:
+                    runs[int(d)] = open(table).read().splitlines()[int(line) - 1]
+                except (OSError, IndexError):
+                    continue
+    return runs
 
 
 @pytest.mark.slurm
@@ -966,24 +979,28 @@ def test_reproduce_slurm_runs_the_whole_study_in_rounds_as_the_local_path(cluste
     table = tmp_path / "tiny.table"
     table.write_text(TINY_STUDY)
     out, ref = tmp_path / "slurm", tmp_path / "local"
+    docs_before = _docs_state()
     t0 = time.time()
     res = inside(cluster, REPRODUCE, "--slurm", "--no-docs", "--law-settings", TINY_LAWS,
                  str(table), str(out))
     assert res.returncode == 0, res.stdout + res.stderr
     assert "planning job" in res.stdout and "--dependency=afterok" in "".join(
         p.read_text() for p in (out / "slurm").glob("*-array.sbatch"))
-    seen, killed, preempted = [], None, False
+    seen, killed, preempted, first_seen = [], None, False, {}
     deadline = time.time() + 900
     while time.time() < deadline:
         jobs = slurm.parse_squeue(inside(cluster, "squeue", "-h", "-r", "-o",
                                          slurm.SQUEUE_FORMAT).stdout)
         seen.append(jobs)
         runs = _chute_runs_of(out)
-        if killed is None and runs and any(
-                n.startswith("chute-Dr2") for n in os.listdir(out) if n.endswith(".h5")):
-            os.kill(runs[0], 9)             # a law-run round is going: kill one of its runs
-            killed = time.time()
-        elif killed and not preempted and runs and time.time() > killed + 5:
+        for pid in runs:
+            first_seen.setdefault(pid, time.time())
+        laws = [pid for pid, line in runs.items() if "-extended" not in line
+                and "-init_chute-Dr2-Sr0.5-theta18" in line and time.time() > first_seen[pid] + 3]
+        if killed is None and laws:
+            os.kill(laws[0], 9)             # a law run of Dr 2 Sr 1/2, under way
+            killed = runs[laws[0]]
+        elif killed and not preempted and runs:
             r = inside(cluster, "sbatch", "--parsable", "-p", "urgent", "-c",
                        str(cluster.cpus), "-o", "/dev/null", "--wrap", "sleep 1")
             assert r.returncode == 0, r.stderr
@@ -1001,9 +1018,12 @@ def test_reproduce_slurm_runs_the_whole_study_in_rounds_as_the_local_path(cluste
     got = dict(ln.split(None, 1) for ln in st.stdout.strip().splitlines())
     mono_laws = [n for n in got if n.startswith("chute-Dr1-Sr0-theta2") or
                  n.startswith("chute-Dr1-Sr0-theta19")]
-    assert mono_laws and all(got[n].startswith("not run: its start state") for n in mono_laws)
-    assert [k for k, v in got.items() if v == "complete" and k.startswith("aggregation")]
+    assert mono_laws and all(got[n].startswith("not run: ") for n in mono_laws), st.stdout
+    assert any(ln.startswith("aggregation (job ") and ln.endswith("  complete")
+               for ln in st.stdout.splitlines()), st.stdout
+    assert list(out.glob("summary*")), "no aggregation in the folder"
     rows = {k: v for k, v in got.items() if k.startswith("chute-") and k not in mono_laws}
+    assert docs_before == _docs_state(), "the aggregation-only run regenerated the docs"
     assert all(v == "complete" for v in rows.values()), st.stdout
     recs = jobcomp(cluster)
     assert "PREEMPTED" in {r["JobState"] for r in recs}
@@ -1020,6 +1040,7 @@ def test_reproduce_slurm_runs_the_whole_study_in_rounds_as_the_local_path(cluste
     resumed = [n for n in names if "resumed from" in (out / "logs" / (n[:-3] + ".log")).read_text()]
     differ = [n for n in names if same_results(out / n, ref / n)]
     assert set(differ) <= set(resumed), (differ, resumed)
+    print(f"killed the run of table line {killed!r}")
     print(f"reduced study through SLURM: {elapsed:.0f} s, {len(names)} results, "
           f"{len(slurm.planning_jobs(slurm.read_record(str(out))))} planning jobs; resumed "
           f"{resumed}, differing from the local path {differ}")
@@ -1027,3 +1048,50 @@ def test_reproduce_slurm_runs_the_whole_study_in_rounds_as_the_local_path(cluste
                    str(table), str(out))
     assert again.returncode == 0 and "nothing to submit" in again.stdout, again.stdout
     assert "submitted: array" not in again.stdout
+
+
+def _entry(name, role, start="", mix=(2.0, 0.5), theta=17.0, wall=60.0, t=100.0):
+    from lib.study import catalogue
+    return catalogue.Entry(path=name + ".h5", name=name, kind="run", role=role, start=start,
+                           mixture=mix, theta=theta, H=30.0, L=40.0, seed=1, status="complete",
+                           usable="", t_reached=t, work=wall / 2, attrs={"wall_time": wall})
+
+
+def test_study_graph_waits_for_starts_and_rounds_and_replays_on_n_cores():
+    """Each run after its start; a run below after a planning job after every law run of its
+    mixture; the extensions after one after that run below; ramps left out."""
+    from lib.campaigns import estimate
+    es = [_entry("p", "profile", wall=100), _entry("l19", "law", "p.h5", theta=19, wall=50),
+          _entry("l21", "law", "p.h5", theta=21, wall=80),
+          _entry("c21", "law-continued", "l21.h5", theta=21, wall=40),
+          _entry("b16", "below", "p.h5", theta=16, wall=30),
+          _entry("x19", "extension", "l19.h5", theta=19, wall=20),
+          _entry("q", "profile", mix=(4.0, 0.5), wall=10)]
+    costs, after = estimate.study_graph(es)
+    assert after["l19"] == ["p"] and after["c21"] == ["l21"]
+    plan1 = "plan: Dr 2 Sr 0.5 round 1"
+    assert costs[plan1] == estimate.ROUND_S and sorted(after[plan1]) == ["c21", "l19", "l21"]
+    assert after["b16"] == ["p", plan1]
+    assert after["x19"] == ["l19", "plan: Dr 2 Sr 0.5 extensions"]
+    r = estimate.study_estimate(es, 64)
+    # p, l21, c21, round, b16, extensions round, x19
+    assert r["critical"] == pytest.approx(100 + 80 + 40 + 30 + 30 + 30 + 20)
+    assert r["wall"] == pytest.approx(r["critical"]) and r["jobs"] == 7
+    assert r["core_h"] == pytest.approx(330 / 3600)
+    assert [j for j, _ in r["chain"]][:3] == ["p", "l21", "c21"]
+    one = estimate.study_estimate(es, 1)
+    assert one["wall"] == pytest.approx(330 + 2 * estimate.ROUND_S)    # one after another
+    work = estimate.study_estimate(es, 64, "work")
+    assert work["core_h"] == pytest.approx(165 / 3600)
+
+
+def test_estimate_study_gives_the_plan_the_replay_and_the_target():
+    res = subprocess.run(["/usr/bin/python3", os.path.join(ROOT, "campaigns", "estimate"),
+                          "--study", "--cores", "64"], capture_output=True, text=True,
+                         timeout=300)
+    assert res.returncode == 0, res.stderr
+    lines = res.stdout.strip().splitlines()
+    assert [ln.split()[0] for ln in lines[:3]] == ["cap", "work", "wall"]
+    assert all(" on  64 cores: " in ln for ln in lines[:3])
+    assert lines[3].startswith("critical chain (work): profile ")
+    assert lines[-1].startswith("target: <= 1 h wall on 64 cores and <= 10 core-h")

@@ -624,7 +624,7 @@ EXIT_MEANING = {2: "refused before it started (exit 2)", 3: "numerically broken 
 
 
 def classify(result_status, queued, exit_record=None, submitted=True, checkpoint=False,
-             accounting=None, log=None, here=(False, None)):
+             accounting=None, log=None, here=(False, None), started=True):
     """One row's status line (without its name).
 
     ``result_status``: the result file's status attribute (None if there is none);
@@ -633,7 +633,9 @@ def classify(result_status, queued, exit_record=None, submitted=True, checkpoint
     submitted for it; ``checkpoint``: whether its checkpoint exists; ``accounting``: (state,
     exit code) from sacct if known; ``log``: its log file, named in failure lines; ``here``:
     (whether a process of this machine holds the run's lock, the time its checkpoint reached
-    in t0 or None), for rows never submitted (a yade-batch directory). A complete result
+    in t0 or None), for rows never submitted (a yade-batch directory); ``started``: whether
+    the row's latest task wrote a start record (one that never did was cancelled before it
+    began: a dependency failed, or a user's scancel of a pending task). A complete result
     wins; then the queue (a failed or absent result of a row that is queued
     again is being retried); then what the result, the exit record or sacct say.
     """
@@ -679,6 +681,10 @@ def classify(result_status, queued, exit_record=None, submitted=True, checkpoint
     if accounting:
         state, code = accounting
         return f"failed: {state} (exit {code}) without an exit record{kept}{where}"
+    if not started and not checkpoint:
+        # no start record of its task: SLURM cancelled it before it began (a dependency that
+        # failed, --kill-on-invalid-dep) or a user did
+        return "not run: its task never started (cancelled, or what it waited for failed)"
     return (f"failed: the task ended without a result or an exit record (killed: time limit, "
             f"memory or node failure?){kept}{where}")
 
@@ -802,8 +808,8 @@ def dependent_jobs(record):
         ramps.update(sub.get("ramps", {}))
         if sub.get("final"):
             final = sub["final"]
-            label = "aggregation and docs" if sub.get("note") == "docs" else \
-                "aggregation and figures"
+            label = {"docs": "aggregation and docs", "aggregate": "aggregation"}.get(
+                sub.get("note"), "aggregation and figures")
     jobs = [(f"ramp {n}", j, f"ramp-{n[:-3] if n.endswith('.h5') else n}")
             for n, j in sorted(ramps.items())]
     plans = planning_jobs(record)
@@ -929,13 +935,14 @@ def campaign_status(out, names=None, jobs=None, result_status=None, accounting=s
         names = record["rows"] or sorted(
             f[:-3] for f in os.listdir(out) if f.endswith(".h5") and not f.startswith("summary"))
     tids = task_ids(record)
-    exits = {}
+    exits, began_of = {}, {}
     for name, tid in tids.items():
         base = os.path.join(out, "slurm", "tasks", name)
         rec = parse_exit_record(open(base + ".exit").read()) if os.path.exists(
             base + ".exit") else None
         began = parse_start_record(open(base + ".start").read()) if os.path.exists(
             base + ".start") else None
+        began_of[name] = began is not None and began.get("array") == tid
         rec = latest_exit(rec, began, tid)      # not an earlier submission's or attempt's
         if rec is not None:
             exits[name] = rec
@@ -950,7 +957,8 @@ def campaign_status(out, names=None, jobs=None, result_status=None, accounting=s
         line = classify(st, queue_of.get(name), exits.get(name), submitted=name in tids,
                         checkpoint=ckpt, accounting=acct.get(tids.get(name)),
                         log=os.path.join(out, "logs", name + ".log"),
-                        here=here(path) if here and name not in tids else (False, None))
+                        here=here(path) if here and name not in tids else (False, None),
+                        started=began_of.get(name, True))
         if line == "not submitted" and st is None and jobs is None and name in tids:
             line = "unknown (the scheduler cannot be reached)"
         failed |= line.startswith(("failed", "killed"))
