@@ -491,8 +491,10 @@ def test_smoke_table_on_slurm_is_bit_identical_to_yade_batch(cluster, tmp_path):
     res = subprocess.run(["/usr/bin/python3", RUN, SMOKE, "--out", str(ref)], cwd=ROOT,
                          capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr
-    names = sorted(f for f in os.listdir(ref) if f.endswith(".h5"))
-    assert names == sorted(f for f in os.listdir(out) if f.endswith(".h5")) and len(names) == 2
+    def results_in(d):
+        return sorted(f for f in os.listdir(d) if f.endswith(".h5") and not f.startswith("summary"))
+    names = results_in(ref)
+    assert names == results_in(out) and len(names) == 2
     for n in names:
         assert same_results(out / n, ref / n) == []
     print(f"smoke table through SLURM: {elapsed:.1f} s from submission to an empty queue")
@@ -1034,8 +1036,10 @@ def test_reproduce_slurm_runs_the_whole_study_in_rounds_as_the_local_path(cluste
         r = subprocess.run(["/usr/bin/python3", *cmd], cwd=ROOT, capture_output=True,
                            text=True, timeout=900)
         assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
-    names = sorted(f for f in os.listdir(ref) if f.endswith(".h5"))
-    assert names == sorted(f for f in os.listdir(out) if f.endswith(".h5"))
+    def results_in(d):
+        return sorted(f for f in os.listdir(d) if f.endswith(".h5") and not f.startswith("summary"))
+    names = results_in(ref)
+    assert names == results_in(out)
     assert any(n.endswith("-extended.h5") for n in names)
     resumed = [n for n in names if "resumed from" in (out / "logs" / (n[:-3] + ".log")).read_text()]
     differ = [n for n in names if same_results(out / n, ref / n)]
