@@ -4,7 +4,7 @@ and the rounds that bring each law to its targets, lib.study.catalogue's roles) 
 discrete-event replay of the committed results' measured costs on N cores.
 
 The schedule is list scheduling with the longest remaining chain first
-(lib.campaigns.slurm.wall_time), as a cluster with N free cores runs a dependency graph: the
+(lib.campaigns.wall_time), as a cluster with N free cores runs a dependency graph: the
 wall time is never below the critical path, the longest chain of jobs that wait for one
 another, however many cores.
 """
@@ -13,15 +13,81 @@ from __future__ import annotations
 import math
 import os
 
-from lib.campaigns import batch, slurm
+from lib.campaigns import batch, slurmscripts as slurm
+from lib.campaigns.slurmqueue import SlurmError
 from lib.physics import params
 from lib.run import h5schema
 from lib.study import catalogue, cost, frictionmethods, results
 
-__all__ = ["table_lines", "study_graph", "study_estimate", "study_lines", "TARGET_WALL_S",
+__all__ = ["wall_time", "critical_chain", "table_lines", "study_graph", "study_estimate", "study_lines", "TARGET_WALL_S",
            "TARGET_CORE_H", "ROUND_S"]
 
 job_cost = cost.job_cost
+
+
+def _tails(costs, after):
+    """({job: [jobs it waits for]}, {job: cost of the longest chain from its start to the end
+    of the campaign (s)}, {job: [jobs waiting for it]}), checking names and cycles."""
+    after = {j: list(after.get(j, ())) if after else [] for j in costs}
+    for j, deps in after.items():
+        for d in deps:
+            if d not in costs:
+                raise SlurmError(f"job {j!r} waits for {d!r}, which is not a job of the campaign")
+    users = {j: [k for k in costs if j in after[k]] for j in costs}
+    tail = {}
+
+    def chain(j, seen=()):
+        if j in seen:
+            raise SlurmError(f"dependency cycle through {j!r}")
+        if j not in tail:
+            tail[j] = costs[j] + max((chain(k, seen + (j,)) for k in users[j]), default=0.0)
+        return tail[j]
+
+    for j in costs:
+        chain(j)
+    return after, tail, users
+
+def critical_chain(costs, after=None):
+    """The jobs of the campaign's longest chain (its critical path), first to last:
+    ``costs`` {job: s}, ``after`` {job: [jobs it waits for]} as in :func:`wall_time`."""
+    _, tail, users = _tails(costs, after)
+    if not costs:
+        return []
+    j = max(costs, key=lambda k: tail[k])
+    chain = [j]
+    while users[j]:
+        j = max(users[j], key=lambda k: tail[k])
+        chain.append(j)
+    return chain
+
+def wall_time(costs, after=None, cores=2):
+    """Expected wall time (s) of a campaign on ``cores`` cores and its critical path (s).
+
+    ``costs``: {job: seconds}; ``after``: {job: [jobs it waits for]} (a ramp after its run).
+    List scheduling as a cluster would run it: whenever a core is free, the ready job with the
+    longest chain still behind it starts (critical path first). Returns (wall, critical path);
+    the wall time is never below the critical path, however many cores."""
+    if cores < 1:
+        raise SlurmError(f"--cores must be at least 1, got {cores}")
+    after, tail, _ = _tails(costs, after)
+    critical = max(tail.values(), default=0.0)
+    done_at, running, t = {}, [], 0.0
+    waiting = set(costs)
+    free = cores
+    while waiting or running:
+        ready = sorted((j for j in waiting if all(d in done_at for d in after[j])),
+                       key=lambda j: -tail[j])
+        while free and ready:
+            j = ready.pop(0)
+            waiting.discard(j)
+            running.append((t + costs[j], j))
+            free -= 1
+        running.sort()
+        t, j = running.pop(0)
+        done_at[j] = t
+        free += 1
+    return t, critical
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
@@ -113,8 +179,8 @@ def table_lines(table, cores=2, rate=None, laws=False, ramps=False, ramp_theta=1
     if not costs:
         raise ValueError(f"{table} has no rows")
     total = sum(costs.values())
-    wall, critical = slurm.wall_time(costs, after, cores)
-    chain = slurm.critical_chain(costs, after)
+    wall, critical = wall_time(costs, after, cores)
+    chain = critical_chain(costs, after)
     run_costs = [c for k, c in costs.items() if k.startswith("line")]
     source = ("the median the committed runs reached, lib.study.cost.calibrated_rate" if calibrated
               else "--rate")
@@ -125,7 +191,7 @@ def table_lines(table, cores=2, rate=None, laws=False, ramps=False, ramp_theta=1
           f"(at most; detectSteady=1 jobs stop earlier); critical path {critical / 3600:.2f} h")
     # more cores than this cannot shorten the campaign below its critical path
     useful = next(n for n in range(1, len(costs) + 1)
-                  if slurm.wall_time(costs, after, n)[0] <= critical * 1.0001)
+                  if wall_time(costs, after, n)[0] <= critical * 1.0001)
     lead = slurm.checkpoint_lead(longest_chunk)
     out.append(f"SLURM: --time {slurm.format_time(slurm.choose_time(max(run_costs), lead))} covers the "
           f"longest row at the cap (x1.25 + {lead} s checkpoint lead + 5 min); "
@@ -210,8 +276,8 @@ def study_estimate(entries, cores, measure="wall", rate=None):
     ``cores`` cores: wall time and critical path (s), core-hours (the planning jobs left out),
     the critical chain [(job, s)] first to last, the number of runs."""
     costs, after = study_graph(entries, measure, rate)
-    wall, critical = slurm.wall_time(costs, after, cores)
-    chain = slurm.critical_chain(costs, after)
+    wall, critical = wall_time(costs, after, cores)
+    chain = critical_chain(costs, after)
     runs = {k: c for k, c in costs.items() if not k.startswith("plan: ")}
     return {"wall": wall, "critical": critical, "core_h": sum(runs.values()) / 3600,
             "chain": [(j, costs[j]) for j in chain], "jobs": len(runs)}

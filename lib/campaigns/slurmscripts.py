@@ -1,5 +1,5 @@
-"""Campaign tables on a SLURM cluster: job-array tasks of one or a few table rows, dependent
-jobs, status.
+"""The sbatch scripts of a campaign on SLURM, their time limits and the plan of one submission
+(lib.campaigns.slurm gathers this module, slurmqueue and slurmstatus).
 
 ``campaigns/run TABLE --out DIR --slurm`` validates and names the rows exactly as the
 yade-batch path does, writes the pending rows to a yade-batch table of this submission
@@ -41,43 +41,32 @@ only to name how a task ended that wrote no exit record (time limit, memory), wh
 """
 from __future__ import annotations
 
-import json
 import math
 import os
 import re
 import shlex
-import subprocess
-import time
 
-from lib.campaigns import batch
+from lib.campaigns.slurmqueue import SlurmError
 from lib.run.runcontrol import STOP_MARK
 from lib.study import cost
 
-__all__ = ["parse_time", "format_time", "array_spec", "checkpoint_lead", "choose_time", "limits",
-           "array_script", "ramp_script", "final_script", "round_script", "docs_script", "submit", "parse_squeue",
-           "parse_jobcomp", "parse_exit_record", "parse_start_record", "latest_exit",
-           "classify", "wall_time", "critical_chain", "queue", "SlurmError"]
+__all__ = ["FORWARD_WAIT", "MIN_LEAD", "MAX_LEAD", "parse_time", "format_time", "array_spec",
+           "checkpoint_lead", "choose_time", "EXIT_FIELDS", "array_script", "ramp_script",
+           "final_script", "round_script", "docs_script", "plan", "graph_text", "limits"]
+
 
 #: seconds the batch shell waits after a SIGTERM for chute.py's own report of one before it
 #: passes the signal on (a duplicate would kill chute.py without a checkpoint)
 FORWARD_WAIT = 2
+
 #: what chute.py and ramp.py print on their first SIGTERM: lib.run.runcontrol.STOP_MARK
 #: least checkpoint lead, s: YADE start, the scene's last chunk and the checkpoint write
 MIN_LEAD = 120
+
 #: SLURM's largest --signal time, s
 MAX_LEAD = 65535
 
-QUEUED = {"PENDING", "REQUEUED", "REQUEUE_HOLD", "REQUEUE_FED", "CONFIGURING", "RESV_DEL_HOLD",
-          "SUSPENDED", "RESIZING", "SIGNALING", "STAGE_OUT"}
-RUNNING = {"RUNNING", "COMPLETING"}
-
-
-class SlurmError(ValueError):
-    """Bad SLURM option or an sbatch/squeue failure; the message names what and the value."""
-
-
 _TIME = re.compile(r"^(?:(\d+)-)?(\d+)(?::(\d+))?(?::(\d+))?$")
-
 
 def parse_time(text, option="--time"):
     """Seconds of a SLURM time limit: ``M``, ``M:S``, ``H:M:S``, ``D-H``, ``D-H:M``, ``D-H:M:S``
@@ -101,12 +90,10 @@ def parse_time(text, option="--time"):
         raise SlurmError(f"{option} {text!r} must be positive")
     return s
 
-
 def format_time(seconds):
     """``D-HH:MM:SS`` of a time limit in seconds, rounded up to the minute (SLURM's resolution)."""
     m = math.ceil(seconds / 60)
     return f"{m // 1440}-{m % 1440 // 60:02d}:{m % 60:02d}:00"
-
 
 def array_spec(n, limit=None):
     """``--array`` of n tasks (indices 0 … n-1), at most ``limit`` running at once."""
@@ -117,14 +104,12 @@ def array_spec(n, limit=None):
     spec = "0" if n == 1 else f"0-{n - 1}"
     return spec + (f"%{limit}" if limit else "")
 
-
 def checkpoint_lead(chunk_s):
     """Seconds before the time limit at which SIGTERM is sent, from the longest chunk wall time
     ``chunk_s`` (s) of the rows (chute.py checks for a signal between chunks of progressEvery *
     tEnd, then writes its checkpoint): twice the chunk, plus a minute for the checkpoint and a
     late signal, at least :data:`MIN_LEAD`."""
     return int(min(MAX_LEAD, max(MIN_LEAD, math.ceil(2 * chunk_s + 60))))
-
 
 def choose_time(cost_s, lead_s, margin=1.25, site_max_s=None):
     """Time limit (s) for tasks costing at most ``cost_s`` (s at the tEnd cap, campaigns/estimate):
@@ -133,7 +118,6 @@ def choose_time(cost_s, lead_s, margin=1.25, site_max_s=None):
     is stopped with a checkpoint, requeued and resumed, losing about ``lead_s`` each time."""
     s = math.ceil((margin * cost_s + lead_s + 300) / 300) * 300
     return min(s, site_max_s) if site_max_s else s
-
 
 def _sbatch_header(job_name, output, time_s, partition, extra, more=(), cpus=1):
     lines = ["#!/bin/bash", f"#SBATCH --job-name={job_name}", "#SBATCH --nodes=1",
@@ -145,25 +129,21 @@ def _sbatch_header(job_name, output, time_s, partition, extra, more=(), cpus=1):
     lines += [f"#SBATCH {arg}" for arg in extra]
     return lines
 
-
 def _check_extra(extra):
     for arg in extra:
         if not arg.startswith("-") or "\n" in arg:
             raise SlurmError(f"--sbatch-arg {arg!r} must be one sbatch option such as --account=X")
-
 
 def _check_setup(setup):
     for line in setup:
         if "\n" in line or not line.strip():
             raise SlurmError(f"--setup {line!r} must be one non-empty shell line")
 
-
 #: the exit record's fields, in order (parse_exit_record): chute.py's (or the setup line's) exit
 #: status, the job and task ids, SLURM's restart count of the attempt, the first signal the
 #: batch shell received (USR1: the time limit near; TERM or INT: a stop that is not the time
 #: limit's), what ended (run or setup) and when
 EXIT_FIELDS = ("exit", "job", "array", "restarts", "stop", "stage", "end")
-
 
 def _record_fn():
     """Shell functions writing a row's start and exit records (atomically: temporary, mv)."""
@@ -177,20 +157,17 @@ record() {   # FILE CODE STAGE
         "$(date -u +%Y-%m-%dT%H:%M:%SZ)" > "$1.tmp" && mv "$1.tmp" "$1"
 }"""
 
-
 def _exit_record(path_expr):
     return ('printf "exit=%s job=%s array=%s restarts=%s stop= stage=%s end=%s\\n" "$code" '
             '"${SLURM_JOB_ID:-}" "${SLURM_ARRAY_JOB_ID:-}_${SLURM_ARRAY_TASK_ID:-}" '
             '"${SLURM_RESTART_COUNT:-0}" "${stage:-run}" "$(date -u +%Y-%m-%dT%H:%M:%SZ)" '
             f'> {path_expr}.tmp && mv {path_expr}.tmp {path_expr}')
 
-
 def _setup_or_record(setup, path_expr):
     """--setup lines for a ramp or figures job: a failing one writes the exit record and ends."""
     fail = (f'{{\n    echo "setup line failed (exit $sc): $1" >&2\n    code=$sc stage=setup\n'
             f'    {_exit_record(path_expr)}\n    exit "$sc"\n}}')
     return f"setup_failed() {fail}\n" + _setup_lines(setup, "setup_failed")
-
 
 def _setup_lines(setup, on_fail):
     """Each --setup line run in the job's own bash (so that ``module`` changes its environment),
@@ -201,7 +178,6 @@ def _setup_lines(setup, on_fail):
     for line in setup:
         out.append(f"{{ {line}\n}}; sc=$?; [ \"$sc\" -eq 0 ] || {on_fail} {q(line)} \"$sc\"")
     return "\n".join(out)
-
 
 def array_script(*, root, out, jobs_table, names, array, time_s, lead_s, partition=None,
                  extra=(), setup=(), python="/usr/bin/python3", pack=1, steady_starts=None):
@@ -341,7 +317,6 @@ exit "$status"
 """
     return "\n".join(head) + "\n" + body
 
-
 def ramp_script(*, root, out, source, dependency, time_s, options, partition=None, extra=(),
                 setup=(), python="/usr/bin/python3"):
     """sbatch script of the theta ramp from one row's result (``source``, a file name in
@@ -367,7 +342,6 @@ exit "$code"
 """
     return "\n".join(head) + "\n" + body
 
-
 def final_script(*, root, out, dependency, time_s, theta, partition=None, extra=(), setup=(),
                  python="/usr/bin/python3"):
     """sbatch script of the aggregation and the paper's figures after every other job of the
@@ -390,7 +364,6 @@ code=$?
 exit "$code"
 """
     return "\n".join(head) + "\n" + body
-
 
 def round_script(*, root, out, command, dependency, time_s=600, partition=None, extra=(),
                  setup=(), python="/usr/bin/python3"):
@@ -420,7 +393,6 @@ exit "$code"
 """
     return "\n".join(head) + "\n" + body
 
-
 def docs_script(*, root, out, time_s=3600, partition=None, extra=(), setup=(),
                 python="/usr/bin/python3", docs=True):
     """sbatch script of the study's last job: campaigns/aggregate on ``out``, then (``docs``)
@@ -447,388 +419,6 @@ code=$?
 exit "$code"
 """
     return "\n".join(head) + "\n" + body
-
-
-def record_round(out, stamp, plan=None, final=None, note=""):
-    """Add a planning job or the study's last job (aggregation, docs) to DIR/slurm/campaign.json
-    (a submission without rows), so that campaigns/status lists it."""
-    rec = read_record(out)
-    rec["submissions"].append({"stamp": stamp, "table": None, "array": None, "tasks": [],
-                               "ramps": {}, "final": final, "plan": plan, "note": note,
-                               "pack": 1})
-    write_json(os.path.join(out, RECORD), rec)
-    return rec
-
-
-def planning_jobs(record):
-    """Job ids of the planning jobs of a campaign directory, first to last."""
-    return [sub["plan"] for sub in record["submissions"] if sub.get("plan")]
-
-
-def submissions_of(record, name):
-    """How many times the row ``name`` was submitted (each submission's tasks)."""
-    return sum(name in sub.get("tasks", []) for sub in record["submissions"])
-
-
-def submit(script_path, run=subprocess.run):
-    """Submit a script with ``sbatch --parsable``; return the job id (text). SlurmError with
-    sbatch's message if it fails."""
-    try:
-        r = run(["sbatch", "--parsable", script_path], capture_output=True, text=True, timeout=120)
-    except (OSError, subprocess.SubprocessError) as err:
-        raise SlurmError(f"sbatch {script_path} could not be run: {err}") from None
-    if r.returncode != 0:
-        raise SlurmError(f"sbatch {script_path} failed ({r.returncode}): {r.stderr.strip()}")
-    job = r.stdout.strip().split(";")[0]
-    if not job.isdigit():
-        raise SlurmError(f"sbatch {script_path} printed {r.stdout.strip()!r}, not a job id")
-    return job
-
-
-#: squeue output format of :func:`queue`: task or job id, state, reason
-SQUEUE_FORMAT = "%i|%T|%r"
-
-
-def parse_squeue(text):
-    """{job id: (state, reason)} from ``squeue -h -r -o '%i|%T|%r'``; array tasks are keyed
-    ``ARRAY_TASK`` (123_4). A pending array's not yet split range (123_[5-9%2]) is expanded."""
-    jobs = {}
-    for line in text.splitlines():
-        if not line.strip():
-            continue
-        parts = line.strip().split("|")
-        if len(parts) != 3:
-            raise SlurmError(f"squeue line {line!r} is not 'id|state|reason'")
-        jid, state, reason = parts
-        m = re.match(r"^(\d+)_\[(.*)\]$", jid)
-        if m:
-            for task in _expand(m.group(2).split("%")[0]):
-                jobs[f"{m.group(1)}_{task}"] = (state, reason)
-        else:
-            jobs[jid] = (state, reason)
-    return jobs
-
-
-def _expand(spec):
-    out = []
-    for part in spec.split(","):
-        if "-" in part:
-            a, b = part.split("-")[:2]
-            out += range(int(a), int(b.split(":")[0]) + 1)
-        elif part:
-            out.append(int(part))
-    return out
-
-
-def queue(run=subprocess.run):
-    """The user's jobs in the queue (:func:`parse_squeue`), or None if squeue cannot be run or
-    reach the controller (status then comes from the files alone)."""
-    try:
-        r = run(["squeue", "-h", "-r", "--me", "-o", SQUEUE_FORMAT], capture_output=True,
-                text=True, timeout=60)
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return parse_squeue(r.stdout) if r.returncode == 0 else None
-
-
-def sacct_states(job_ids, run=subprocess.run):
-    """{job id: (state, exit code)} from sacct for the given ids, or {} without accounting
-    (no slurmdbd: sacct fails; the classification does without it)."""
-    if not job_ids:
-        return {}
-    try:
-        r = run(["sacct", "-n", "-P", "-X", "-j", ",".join(sorted(job_ids)), "-o",
-                 "JobID,State,ExitCode"], capture_output=True, text=True, timeout=60)
-    except (OSError, subprocess.SubprocessError):
-        return {}
-    if r.returncode != 0:
-        return {}
-    states = {}
-    for line in r.stdout.splitlines():
-        parts = line.split("|")
-        if len(parts) == 3:
-            states[parts[0]] = (parts[1].split()[0] if parts[1] else "", parts[2])
-    return states
-
-
-def parse_jobcomp(text):
-    """Records of a ``jobcomp/filetxt`` file (one ``Key=Value ...`` line per finished job) as
-    dicts of text; keys as SLURM writes them (JobId, JobState, ExitCode, ArrayJobId,
-    ArrayTaskId, StartTime, EndTime, SubmitTime, ...). Values never contain blanks but Name may
-    be empty."""
-    recs = []
-    for line in text.splitlines():
-        if not line.strip():
-            continue
-        rec = {}
-        for item in line.split():
-            if "=" in item:
-                k, v = item.split("=", 1)
-                rec[k] = v
-        recs.append(rec)
-    return recs
-
-
-def parse_exit_record(text):
-    """{'exit': int, 'job': ..., 'array': ..., 'restarts': int, 'stop': ..., 'stage': ...,
-    'end': ...} of an exit record written by a task's script (DIR/slurm/tasks/<name>.exit,
-    fields :data:`EXIT_FIELDS`; ``stop`` and ``stage`` are '' where an older script wrote
-    none)."""
-    rec = dict(item.split("=", 1) for item in text.split() if "=" in item)
-    if "exit" not in rec:
-        raise SlurmError(f"exit record {text.strip()!r} has no exit=")
-    rec["exit"] = int(rec["exit"])
-    rec["restarts"] = int(rec.get("restarts") or 0)
-    rec.setdefault("stop", "")
-    rec.setdefault("stage", "")
-    return rec
-
-
-def parse_start_record(text):
-    """{'job', 'array', 'restarts': int, 'start'} of the record a task's script writes when
-    an attempt of a row starts (DIR/slurm/tasks/<name>.start)."""
-    rec = dict(item.split("=", 1) for item in text.split() if "=" in item)
-    rec["restarts"] = int(rec.get("restarts") or 0)
-    return rec
-
-
-def latest_exit(exit_record, start_record, task):
-    """The exit record of task ``task`` (ARRAY_TASK) if it is that of the task's latest
-    attempt, else None: a record of another submission's task, or of an attempt before the
-    one that started last (SLURM's restart count, which a requeue raises), says nothing of
-    how the row stands now."""
-    if exit_record is None or exit_record.get("array") != task:
-        return None
-    if (start_record is not None and start_record.get("array") == task
-            and start_record["restarts"] > exit_record["restarts"]):
-        return None
-    return exit_record
-
-
-def signal_text(code):
-    """'signal 9, SIGKILL' for a shell exit status 128 + 9 (a process killed by a signal)."""
-    import signal as _signal
-    n = code - 128
-    try:
-        return f"signal {n}, {_signal.Signals(n).name}"
-    except ValueError:
-        return f"signal {n}"
-
-
-#: what chute.py's exit codes mean for a row that has no result file saying more
-EXIT_MEANING = {2: "refused before it started (exit 2)", 3: "numerically broken (exit 3)",
-                4: "interrupted with a checkpoint and not requeued (exit 4): submitting again "
-                   "resumes it",
-                5: "the result could not be written (exit 5: disk full?); once there is room, "
-                   "submitting again writes it from the kept checkpoint"}
-
-
-def classify(result_status, queued, exit_record=None, submitted=True, checkpoint=False,
-             accounting=None, log=None, here=(False, None), started=True):
-    """One row's status line (without its name).
-
-    ``result_status``: the result file's status attribute (None if there is none);
-    ``queued``: (state, reason) from squeue or None; ``exit_record``: the task's last exit
-    record (:func:`parse_exit_record`) or None; ``submitted``: whether a task was ever
-    submitted for it; ``checkpoint``: whether its checkpoint exists; ``accounting``: (state,
-    exit code) from sacct if known; ``log``: its log file, named in failure lines; ``here``:
-    (whether a process of this machine holds the run's lock, the time its checkpoint reached
-    in t0 or None), for rows never submitted (a yade-batch directory); ``started``: whether
-    the row's latest task wrote a start record (one that never did was cancelled before it
-    began: a dependency failed, or a user's scancel of a pending task). A complete result
-    wins; then the queue (a failed or absent result of a row that is queued
-    again is being retried); then what the result, the exit record or sacct say.
-    """
-    where = f" (log {log})" if log else ""
-    if result_status == "complete":
-        return "complete"
-    if queued is not None:
-        state, reason = queued
-        if state in RUNNING:
-            return "running"
-        why = f" ({reason})" if reason and reason not in ("None", "(null)") else ""
-        return f"pending{why}" if state != "SUSPENDED" else "pending (suspended)"
-    if result_status is not None:
-        return result_status if result_status.startswith("failed") else f"failed: {result_status}"
-    if not submitted:           # a yade-batch directory's row: running here, or paused
-        running, t_ckpt = here
-        at = f" at t = {t_ckpt:.0f} t0" if t_ckpt is not None else ""
-        if running:
-            return f"running on this machine (last checkpoint{at or ': none yet'})"
-        return (f"checkpointed{at}: running the table again on this machine resumes it"
-                if checkpoint else "not submitted")
-    kept = "; checkpoint kept: submitting again resumes it" if checkpoint else ""
-    if exit_record is not None:
-        code, stop = exit_record["exit"], exit_record.get("stop", "")
-        if exit_record.get("stage") == "start":
-            return "not run: its start state is not a steady flow (no law from it)"
-        if exit_record.get("stage") == "setup":
-            return f"failed: a --setup line failed (exit {code}), the run did not start{where}"
-        if code == 0:
-            return f"failed: task ended with exit 0 but no result file{where}"
-        if code == 4 and stop in ("TERM", "INT"):
-            # not the time limit's USR1: a user's scancel (SLURM requeues a preempted task
-            # itself, and then the row is queued)
-            return (f"cancelled (SIG{stop}, not the time limit): checkpoint kept, submitting "
-                    f"again resumes it")
-        if code == 4 and stop == "USR1":
-            return (f"failed: stopped for the time limit with a checkpoint, but not requeued "
-                    f"(exit 4): submitting again resumes it{where}")
-        if code > 128:
-            return f"killed ({signal_text(code)}: out of memory, or by hand?){kept}{where}"
-        meaning = EXIT_MEANING.get(code, f"exit {code}")
-        return f"failed: {meaning}{'' if code in (4, 5) else kept}{where}"
-    if accounting:
-        state, code = accounting
-        return f"failed: {state} (exit {code}) without an exit record{kept}{where}"
-    if not started and not checkpoint:
-        # no start record of its task: SLURM cancelled it before it began (a dependency that
-        # failed, --kill-on-invalid-dep) or a user did
-        return "not run: its task never started (cancelled, or what it waited for failed)"
-    return (f"failed: the task ended without a result or an exit record (killed: time limit, "
-            f"memory or node failure?){kept}{where}")
-
-
-def _tails(costs, after):
-    """({job: [jobs it waits for]}, {job: cost of the longest chain from its start to the end
-    of the campaign (s)}, {job: [jobs waiting for it]}), checking names and cycles."""
-    after = {j: list(after.get(j, ())) if after else [] for j in costs}
-    for j, deps in after.items():
-        for d in deps:
-            if d not in costs:
-                raise SlurmError(f"job {j!r} waits for {d!r}, which is not a job of the campaign")
-    users = {j: [k for k in costs if j in after[k]] for j in costs}
-    tail = {}
-
-    def chain(j, seen=()):
-        if j in seen:
-            raise SlurmError(f"dependency cycle through {j!r}")
-        if j not in tail:
-            tail[j] = costs[j] + max((chain(k, seen + (j,)) for k in users[j]), default=0.0)
-        return tail[j]
-
-    for j in costs:
-        chain(j)
-    return after, tail, users
-
-
-def critical_chain(costs, after=None):
-    """The jobs of the campaign's longest chain (its critical path), first to last:
-    ``costs`` {job: s}, ``after`` {job: [jobs it waits for]} as in :func:`wall_time`."""
-    _, tail, users = _tails(costs, after)
-    if not costs:
-        return []
-    j = max(costs, key=lambda k: tail[k])
-    chain = [j]
-    while users[j]:
-        j = max(users[j], key=lambda k: tail[k])
-        chain.append(j)
-    return chain
-
-
-def wall_time(costs, after=None, cores=2):
-    """Expected wall time (s) of a campaign on ``cores`` cores and its critical path (s).
-
-    ``costs``: {job: seconds}; ``after``: {job: [jobs it waits for]} (a ramp after its run).
-    List scheduling as a cluster would run it: whenever a core is free, the ready job with the
-    longest chain still behind it starts (critical path first). Returns (wall, critical path);
-    the wall time is never below the critical path, however many cores."""
-    if cores < 1:
-        raise SlurmError(f"--cores must be at least 1, got {cores}")
-    after, tail, _ = _tails(costs, after)
-    critical = max(tail.values(), default=0.0)
-    done_at, running, t = {}, [], 0.0
-    waiting = set(costs)
-    free = cores
-    while waiting or running:
-        ready = sorted((j for j in waiting if all(d in done_at for d in after[j])),
-                       key=lambda j: -tail[j])
-        while free and ready:
-            j = ready.pop(0)
-            waiting.discard(j)
-            running.append((t + costs[j], j))
-            free -= 1
-        running.sort()
-        t, j = running.pop(0)
-        done_at[j] = t
-        free += 1
-    return t, critical
-
-
-def write_json(path, obj):
-    """Atomic JSON write (temporary file, then os.replace)."""
-    tmp = f"{path}.tmp"
-    with open(tmp, "w") as f:
-        json.dump(obj, f, indent=1, sort_keys=True)
-        f.write("\n")
-    os.replace(tmp, path)
-
-
-def stamp():
-    """A submission's time stamp (UTC, to the second), part of its file names."""
-    return time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
-
-
-# --- one submission of a campaign (campaigns/run --slurm) and its record ------------------
-
-#: the record of a campaign directory's submissions: DIR/slurm/campaign.json
-RECORD = os.path.join("slurm", "campaign.json")
-
-
-def read_record(out):
-    """The submission record of campaign directory ``out`` ({'rows': [...], 'submissions':
-    [...]}), empty if there is none."""
-    path = os.path.join(out, RECORD)
-    if not os.path.exists(path):
-        return {"rows": [], "submissions": []}
-    with open(path) as f:
-        try:
-            return json.load(f)
-        except ValueError as err:
-            raise SlurmError(f"{path} is not a submission record: {err}") from None
-
-
-def task_ids(record):
-    """{row name: task id (ARRAY_INDEX)} of each row's latest submitted task."""
-    ids = {}
-    for sub in record["submissions"]:
-        for i, name in enumerate(sub.get("tasks", [])):
-            if sub.get("array"):
-                ids[name] = f"{sub['array']}_{i // sub.get('pack', 1)}"
-    return ids
-
-
-def dependent_jobs(record):
-    """[(label, job id, exit-record name)] of the ramp jobs, the planning job and the figures
-    job: each ramp's latest job over all submissions (a later submission without --with-ramps
-    does not hide the ramps submitted before), the latest planning job (campaigns/reproduce
-    --slurm), then the latest figures job (or the study's aggregation and docs)."""
-    ramps, final, label = {}, None, "aggregation and figures"
-    for sub in record["submissions"]:
-        ramps.update(sub.get("ramps", {}))
-        if sub.get("final"):
-            final = sub["final"]
-            label = {"docs": "aggregation and docs", "aggregate": "aggregation"}.get(
-                sub.get("note"), "aggregation and figures")
-    jobs = [(f"ramp {n}", j, f"ramp-{n[:-3] if n.endswith('.h5') else n}")
-            for n, j in sorted(ramps.items())]
-    plans = planning_jobs(record)
-    if plans:       # the latest: the earlier ones have planned their round
-        jobs.append((f"planning, round {len(plans)}", plans[-1], f"plan-{plans[-1]}"))
-    if final:
-        jobs.append((label, final, "final"))
-    return jobs
-
-
-def queued_rows(record, jobs):
-    """{row name: (task id, state, reason)} of the rows whose latest task is still in the queue
-    ``jobs`` (:func:`parse_squeue`)."""
-    out = {}
-    for name, tid in task_ids(record).items():
-        if tid in jobs:
-            out[name] = (tid, *jobs[tid])
-    return out
-
 
 def plan(*, root, out, stamp, pending, all_names, time_s, lead_s, array_limit=None,
          partition=None, extra=(), setup=(), python="/usr/bin/python3", ramps=None,
@@ -877,7 +467,6 @@ def plan(*, root, out, stamp, pending, all_names, time_s, lead_s, array_limit=No
         steps.append(("final", os.path.join(sdir, f"{stamp}-final.sbatch"), render_final, deps))
     return jobs_table, steps
 
-
 def graph_text(steps, pending, pack=1):
     """The dependency graph of a plan, one line per job (for --dry-run and the log)."""
     lines = []
@@ -889,98 +478,6 @@ def graph_text(steps, pending, pack=1):
         lines.append(f"  {key}{' after ' + ' and '.join(deps) if deps else ''}"
                      f"{': ' + what if what else ''}  ({os.path.basename(path)})")
     return "\n".join(lines)
-
-
-def submit_plan(steps, run=subprocess.run):
-    """Write and submit every script of a plan in order; return {key: job id}. Stops at the
-    first sbatch failure (SlurmError) with the ids submitted so far in ``err.submitted``."""
-    ids = {}
-    for key, path, render, _ in steps:
-        with open(path, "w") as f:
-            f.write(render(ids))
-        try:
-            ids[key] = submit(path, run)
-        except SlurmError as err:
-            err.submitted = dict(ids)
-            raise
-    return ids
-
-
-def record_submission(out, stamp, all_names, pending, ids, table, pack=1):
-    """Add a submission to DIR/slurm/campaign.json (rows keep their first-seen order;
-    ``pack`` rows to an array task)."""
-    rec = read_record(out)
-    rec["rows"] = rec["rows"] + [n for n in all_names if n not in rec["rows"]]
-    rec["submissions"].append({
-        "stamp": stamp, "table": table, "array": ids.get("array"), "tasks": list(pending),
-        "ramps": {k.split(":", 1)[1]: v for k, v in ids.items() if k.startswith("ramp:")},
-        "final": ids.get("final"), "pack": pack})
-    write_json(os.path.join(out, RECORD), rec)
-    return rec
-
-
-def campaign_status(out, names=None, jobs=None, result_status=None, accounting=sacct_states,
-                    here=None):
-    """[(label, status line)] of every row of campaign directory ``out`` and then of its
-    latest submission's ramp and figures jobs, and whether anything failed.
-
-    ``names``: the rows (default: the submission record's, else the result files in ``out``);
-    ``jobs``: the queue (:func:`queue`; None when the scheduler cannot be reached: files only);
-    ``result_status(path)``: a result file's status attribute or None (campaigns/status passes
-    the h5schema reader; lib.campaigns.slurm itself reads no HDF5); ``here(path)``: (whether a run of
-    that result is going on on this machine, its checkpoint's time or None) (:func:`classify`).
-    """
-    record = read_record(out)
-    if names is None:
-        names = record["rows"] or sorted(
-            f[:-3] for f in os.listdir(out) if f.endswith(".h5") and not f.startswith("summary"))
-    tids = task_ids(record)
-    exits, began_of = {}, {}
-    for name, tid in tids.items():
-        base = os.path.join(out, "slurm", "tasks", name)
-        rec = parse_exit_record(open(base + ".exit").read()) if os.path.exists(
-            base + ".exit") else None
-        began = parse_start_record(open(base + ".start").read()) if os.path.exists(
-            base + ".start") else None
-        began_of[name] = began is not None and began.get("array") == tid
-        rec = latest_exit(rec, began, tid)      # not an earlier submission's or attempt's
-        if rec is not None:
-            exits[name] = rec
-    queue_of = {n: (s, r) for n, (_, s, r) in queued_rows(record, jobs or {}).items()}
-    unknown = [tids[n] for n in names if n in tids and n not in queue_of and n not in exits]
-    acct = accounting(set(unknown)) if unknown and accounting else {}
-    lines, failed = [], False
-    for name in names:
-        path = os.path.join(out, name + ".h5")
-        st = result_status(path) if result_status else None
-        ckpt = os.path.exists(os.path.join(out, name + ".ckpt.npz"))
-        line = classify(st, queue_of.get(name), exits.get(name), submitted=name in tids,
-                        checkpoint=ckpt, accounting=acct.get(tids.get(name)),
-                        log=os.path.join(out, "logs", name + ".log"),
-                        here=here(path) if here and name not in tids else (False, None),
-                        started=began_of.get(name, True))
-        if line == "not submitted" and st is None and jobs is None and name in tids:
-            line = "unknown (the scheduler cannot be reached)"
-        failed |= line.startswith(("failed", "killed"))
-        lines.append((name, line))
-    for label, jid, exit_name in dependent_jobs(record):
-        if jobs is not None and jid in jobs:
-            state, reason = jobs[jid]
-            line = "running" if state in RUNNING else f"pending ({reason})"
-        else:
-            path = os.path.join(out, "slurm", "tasks", f"{exit_name}.exit")
-            if os.path.exists(path):
-                code = parse_exit_record(open(path).read())["exit"]
-                line = ("complete" if code == 0 else f"killed ({signal_text(code)})"
-                        if code > 128 else f"failed: exit {code}")
-            elif jobs is None:
-                line = "unknown (the scheduler cannot be reached)"
-            else:
-                line = "not run (its dependency failed: cancelled)"
-        # a ramp or the figures failing is reported, but the rows decide the exit status
-        lines.append((f"{label} (job {jid})", line))
-    return lines, failed
-
 
 def limits(rows, todo, time_text=None, ramp=None, rate=None, ramp_time_text=None):
     """Time limits and checkpoint lead of a submission, from the rows' estimated costs.
