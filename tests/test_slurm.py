@@ -3,8 +3,9 @@
 The unit tests need nothing; the ``slurm`` tests run a real one-node SLURM on this machine in a
 private network namespace (tests/one_node_slurm.py, started once per session) and skip, with
 the reason, only where it cannot be started (not root, slurm-wlm or munge not installed:
-tools/ensure-test-deps). About three minutes in all on two busy cores, most of it the stop
-tests (time limit and preemption; scancel, SIGKILL and a later attempt's status).
+tools/ensure-test-deps). About three minutes in all on two busy cores for the stop tests (time
+limit and preemption; scancel, SIGKILL and a later attempt's status), and up to ten more for
+the reduced study through campaigns/reproduce --slurm beside the local path.
 """
 import os
 import re
