@@ -3,8 +3,9 @@
 The unit tests need nothing; the ``slurm`` tests run a real one-node SLURM on this machine in a
 private network namespace (tests/one_node_slurm.py, started once per session) and skip, with
 the reason, only where it cannot be started (not root, slurm-wlm or munge not installed:
-tools/ensure-test-deps). About three minutes in all on two busy cores, most of it the stop
-tests (time limit and preemption; scancel, SIGKILL and a later attempt's status).
+tools/ensure-test-deps). About three minutes in all on two busy cores for the stop tests (time
+limit and preemption; scancel, SIGKILL and a later attempt's status), and up to ten more for
+the reduced study through campaigns/reproduce --slurm beside the local path.
 """
 import os
 import re
@@ -22,6 +23,7 @@ from tests.one_node_slurm import Cluster, Unavailable
 
 RUN = os.path.join(ROOT, "campaigns", "run")
 STATUS = os.path.join(ROOT, "campaigns", "status")
+REPRODUCE = os.path.join(ROOT, "campaigns", "reproduce")
 SMOKE = os.path.join(ROOT, "campaigns", "smoke.table")
 #: rows long enough to be interrupted one after the other (~15 s of a core each), checkpointing every chunk of 1 %
 LONG_ROWS = ("Dr Sr theta H L detectSteady tEnd tAvg sampleEvery kn progressEvery seed\n"
@@ -70,9 +72,9 @@ def test_limits_from_the_rows_costs():
     rows = [(f"r{i}", batch.job_params(row)) for i, (_, row) in
             enumerate(batch.read_table(os.path.join(ROOT, "campaigns", "paper.table")))]
     rate = cost.calibrated_rate()
-    seconds = {n: cost.job_cost(p, rate)[2] for n, p in rows}
+    costs = {n: cost.job_cost(p, rate)[2] for n, p in rows}
     lim = slurm.limits(rows, {n for n, _ in rows})
-    assert lim["time_s"] == slurm.choose_time(max(seconds.values()), lim["lead_s"])
+    assert lim["time_s"] == slurm.choose_time(max(costs.values()), lim["lead_s"])
     assert lim["ramps"] is None and lim["lead_s"] > slurm.MIN_LEAD
     ramp = dict(theta=17, to=23, rate=0.001, window=20)
     lim = slurm.limits(rows, {"r0"}, "2:00:00", ramp)
@@ -490,8 +492,10 @@ def test_smoke_table_on_slurm_is_bit_identical_to_yade_batch(cluster, tmp_path):
     res = subprocess.run(["/usr/bin/python3", RUN, SMOKE, "--out", str(ref)], cwd=ROOT,
                          capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr
-    names = sorted(f for f in os.listdir(ref) if f.endswith(".h5"))
-    assert names == sorted(f for f in os.listdir(out) if f.endswith(".h5")) and len(names) == 2
+    def results_in(d):
+        return sorted(f for f in os.listdir(d) if f.endswith(".h5") and not f.startswith("summary"))
+    names = results_in(ref)
+    assert names == results_in(out) and len(names) == 2
     for n in names:
         assert same_results(out / n, ref / n) == []
     print(f"smoke table through SLURM: {elapsed:.1f} s from submission to an empty queue")
@@ -926,3 +930,173 @@ def test_lock_held_sees_a_live_holder_only(tmp_path):
         holder.kill()
         holder.wait()
     assert not runcontrol.lock_held(out)
+
+
+#: a reduced study of tiny scenes (seconds a run): the mono layer and two mixtures at 18 deg
+#: (a start slope), their law runs and rounds to the targets at the scale of the scene
+TINY_STUDY = ("Dr Sr theta H L detectSteady tEnd tAvg sampleEvery seed\n"
+              "1 0 18 8 15 0 20 10 0.5 1\n"
+              "2 0.5 = = = = = = = =\n"
+              "2 0.75 = = = = = = = =\n")
+TINY_LAWS = '{"tEnd": 20.0, "tAvg": 10.0, "detectSteady": 0, "sampleEvery": 0.5}'
+
+
+def _docs_state():
+    """{path: mtime} of the generated docs (docs/study.md, docs/study/): --no-docs keeps them."""
+    paths = [os.path.join(ROOT, "docs", "study.md")] + [
+        os.path.join(ROOT, "docs", "study", f) for f in os.listdir(os.path.join(ROOT, "docs", "study"))]
+    return {p: os.path.getmtime(p) for p in paths}
+
+
+def _chute_runs_of(out):
+    """{pid: the jobs-table line it runs} of the chute.py processes running a row of the
+    results folder ``out`` (a task's YADE_BATCH=TABLE:LINE)."""
+    want = f"YADE_BATCH={out}/slurm/".encode()
+    runs = {}
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                env = open(f"/proc/{d}/environ", "rb").read().split(b"\0")
+                cmd = open(f"/proc/{d}/cmdline", "rb").read()
+            except OSError:
+                continue
+            batch_of = [e[len(b"YADE_BATCH="):].decode() for e in env if e.startswith(want)]
+            if b"chute.py" in cmd and batch_of:
+                table, line = batch_of[0].rsplit(":", 1)
+                try:
+                    runs[int(d)] = open(table).read().splitlines()[int(line) - 1]
+                except (OSError, IndexError):
+                    continue
+    return runs
+
+
+@pytest.mark.slurm
+@pytest.mark.yade
+def test_reproduce_slurm_runs_the_whole_study_in_rounds_as_the_local_path(cluster, tmp_path):
+    """campaigns/reproduce --slurm from an empty folder on a reduced study of tiny scenes: the
+    rows, the law runs with afterok on their start (the mono layer's start is no steady flow:
+    its law runs are not run), the rounds to the targets planned by planning jobs as results
+    come in, the aggregation at the end. One run is SIGKILLed (the next round submits it again)
+    and one preempted (SLURM requeues it, it resumes). The same results as the local path
+    (campaigns/run, campaigns/friction --to-targets); submitting again submits nothing."""
+    table = tmp_path / "tiny.table"
+    table.write_text(TINY_STUDY)
+    out, ref = tmp_path / "slurm", tmp_path / "local"
+    docs_before = _docs_state()
+    t0 = time.time()
+    res = inside(cluster, REPRODUCE, "--slurm", "--no-docs", "--law-settings", TINY_LAWS,
+                 str(table), str(out))
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "planning job" in res.stdout and "--dependency=afterok" in "".join(
+        p.read_text() for p in (out / "slurm").glob("*-array.sbatch"))
+    seen, killed, preempted, first_seen = [], None, False, {}
+    deadline = time.time() + 900
+    while time.time() < deadline:
+        jobs = slurm.parse_squeue(inside(cluster, "squeue", "-h", "-r", "-o",
+                                         slurm.SQUEUE_FORMAT).stdout)
+        seen.append(jobs)
+        runs = _chute_runs_of(out)
+        for pid in runs:
+            first_seen.setdefault(pid, time.time())
+        laws = [pid for pid, line in runs.items() if "-extended" not in line
+                and "-init_chute-Dr2-Sr0.5-theta18" in line and time.time() > first_seen[pid] + 3]
+        if killed is None and laws:
+            os.kill(laws[0], 9)             # a law run of Dr 2 Sr 1/2, under way
+            killed = runs[laws[0]]
+        elif killed and not preempted and runs:
+            r = inside(cluster, "sbatch", "--parsable", "-p", "urgent", "-c",
+                       str(cluster.cpus), "-o", "/dev/null", "--wrap", "sleep 1")
+            assert r.returncode == 0, r.stderr
+            preempted = True
+        if not jobs and len(seen) > 3:
+            time.sleep(3)
+            if not slurm.parse_squeue(inside(cluster, "squeue", "-h", "-r", "-o",
+                                             slurm.SQUEUE_FORMAT).stdout):
+                break
+        time.sleep(0.5)
+    elapsed = time.time() - t0
+    assert killed and preempted
+    st = inside(cluster, STATUS, str(out))
+    assert st.returncode == 0, st.stdout + st.stderr
+    got = dict(ln.split(None, 1) for ln in st.stdout.strip().splitlines())
+    mono_laws = [n for n in got if n.startswith("chute-Dr1-Sr0-theta2") or
+                 n.startswith("chute-Dr1-Sr0-theta19")]
+    assert mono_laws and all(got[n].startswith("not run: ") for n in mono_laws), st.stdout
+    assert any(ln.startswith("aggregation (job ") and ln.endswith("  complete")
+               for ln in st.stdout.splitlines()), st.stdout
+    assert list(out.glob("summary*")), "no aggregation in the folder"
+    rows = {k: v for k, v in got.items() if k.startswith("chute-") and k not in mono_laws}
+    assert docs_before == _docs_state(), "the aggregation-only run regenerated the docs"
+    assert all(v == "complete" for v in rows.values()), st.stdout
+    recs = jobcomp(cluster)
+    assert "PREEMPTED" in {r["JobState"] for r in recs}
+    # the local path on the same table and the same plan
+    for cmd in ([RUN, str(table), "--out", str(ref)],
+                [os.path.join(ROOT, "campaigns", "friction"), "--table", str(table), "--dir",
+                 str(ref), "--to-targets", "--law-settings", TINY_LAWS]):
+        r = subprocess.run(["/usr/bin/python3", *cmd], cwd=ROOT, capture_output=True,
+                           text=True, timeout=900)
+        assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    def results_in(d):
+        return sorted(f for f in os.listdir(d) if f.endswith(".h5") and not f.startswith("summary"))
+    names = results_in(ref)
+    assert names == results_in(out)
+    assert any(n.endswith("-extended.h5") for n in names)
+    resumed = [n for n in names if "resumed from" in (out / "logs" / (n[:-3] + ".log")).read_text()]
+    differ = [n for n in names if same_results(out / n, ref / n)]
+    assert set(differ) <= set(resumed), (differ, resumed)
+    print(f"killed the run of table line {killed!r}")
+    print(f"reduced study through SLURM: {elapsed:.0f} s, {len(names)} results, "
+          f"{len(slurm.planning_jobs(slurm.read_record(str(out))))} planning jobs; resumed "
+          f"{resumed}, differing from the local path {differ}")
+    again = inside(cluster, REPRODUCE, "--slurm", "--no-docs", "--law-settings", TINY_LAWS,
+                   str(table), str(out))
+    assert again.returncode == 0 and "nothing to submit" in again.stdout, again.stdout
+    assert "submitted: array" not in again.stdout
+
+
+def _entry(name, role, start="", mix=(2.0, 0.5), theta=17.0, wall=60.0, t=100.0):
+    from lib.study import catalogue
+    return catalogue.Entry(path=name + ".h5", name=name, kind="run", role=role, start=start,
+                           mixture=mix, theta=theta, H=30.0, L=40.0, seed=1, status="complete",
+                           usable="", t_reached=t, work=wall / 2, attrs={"wall_time": wall})
+
+
+def test_study_graph_waits_for_starts_and_rounds_and_replays_on_n_cores():
+    """Each run after its start; a run below after a planning job after every law run of its
+    mixture; the extensions after one after that run below; ramps left out."""
+    from lib.campaigns import estimate
+    es = [_entry("p", "profile", wall=100), _entry("l19", "law", "p.h5", theta=19, wall=50),
+          _entry("l21", "law", "p.h5", theta=21, wall=80),
+          _entry("c21", "law-continued", "l21.h5", theta=21, wall=40),
+          _entry("b16", "below", "p.h5", theta=16, wall=30),
+          _entry("x19", "extension", "l19.h5", theta=19, wall=20),
+          _entry("q", "profile", mix=(4.0, 0.5), wall=10)]
+    costs, after = estimate.study_graph(es)
+    assert after["l19"] == ["p"] and after["c21"] == ["l21"]
+    plan1 = "plan: Dr 2 Sr 0.5 round 1"
+    assert costs[plan1] == estimate.ROUND_S and sorted(after[plan1]) == ["c21", "l19", "l21"]
+    assert after["b16"] == ["p", plan1]
+    assert after["x19"] == ["l19", "plan: Dr 2 Sr 0.5 extensions"]
+    r = estimate.study_estimate(es, 64)
+    # p, l21, c21, round, b16, extensions round, x19
+    assert r["critical"] == pytest.approx(100 + 80 + 40 + 30 + 30 + 30 + 20)
+    assert r["wall"] == pytest.approx(r["critical"]) and r["jobs"] == 7
+    assert r["core_h"] == pytest.approx(330 / 3600)
+    assert [j for j, _ in r["chain"]][:3] == ["p", "l21", "c21"]
+    one = estimate.study_estimate(es, 1)
+    assert one["wall"] == pytest.approx(330 + 2 * estimate.ROUND_S)    # one after another
+    work = estimate.study_estimate(es, 64, "work")
+    assert work["core_h"] == pytest.approx(165 / 3600)
+
+
+def test_estimate_study_gives_the_plan_the_replay_and_the_target():
+    res = subprocess.run(["/usr/bin/python3", os.path.join(ROOT, "campaigns", "estimate"),
+                          "--study", "--cores", "64"], capture_output=True, text=True,
+                         timeout=300)
+    assert res.returncode == 0, res.stderr
+    lines = res.stdout.strip().splitlines()
+    assert [ln.split()[0] for ln in lines[:3]] == ["cap", "work", "wall"]
+    assert all(" on  64 cores: " in ln for ln in lines[:3])
+    assert lines[3].startswith("critical chain (work): profile ")
+    assert lines[-1].startswith("target: <= 1 h wall on 64 cores and <= 10 core-h")
