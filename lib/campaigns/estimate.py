@@ -108,9 +108,8 @@ def law_job(job):
     return f"{how} {job.params['theta']:g} deg"
 
 
-
-def table_lines(table, cores=2, rate=None, laws=False, ramps=False, ramp_theta=17.0,
-                ramp_to=23.0, ramp_rate=0.001, left_dir=None):
+def table_lines(table, cores=2, rate=None, laws=False, ramps=False, ramp_theta=params.THETA0,
+                ramp_to=params.RAMP_TO, ramp_rate=params.RAMP_RATE, left_dir=None):
     """The lines campaigns/estimate prints for ``table`` (its docstring says what they are):
     one per job, then the critical path, the totals and the SLURM settings. ValueError with
     one line on bad input."""
