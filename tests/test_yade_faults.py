@@ -219,8 +219,11 @@ def test_a_file_size_limit_at_the_end_exits_5_and_leaves_no_lock(tmp_path):
     # compressed checkpoint record takes about 62 kB, the result 132 kB; sh counts 512 B blocks)
     out = tmp_path / "r.h5"
     cmd = " ".join([YADE, "-n", "-j", "1", "-x", CHUTE, *TINY, f"out={out}"])
+    # a fresh IPython history: the machine's own (YADE's shell writes it at exit) may already
+    # exceed the limit and fail with a traceback that is not the run's
+    env = dict(os.environ, OMP_NUM_THREADS="1", IPYTHONDIR=str(tmp_path / "ipython"))
     res = subprocess.run(["sh", "-c", f"ulimit -f 190; exec {cmd}"], capture_output=True,
-                         text=True, timeout=300, cwd=ROOT, env=dict(os.environ, OMP_NUM_THREADS="1"))
+                         text=True, timeout=300, cwd=ROOT, env=env)
     assert res.returncode == 5, res.stdout[-1500:] + res.stderr[-1500:]
     last = [ln for ln in res.stderr.splitlines() if ln.startswith("chute.py:")][-1]
     assert f"the result {out} could not be written (File too large)" in last

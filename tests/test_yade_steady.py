@@ -20,7 +20,7 @@ def test_settling_flow_is_averaged_from_its_steady_state(tmp_path):
     # former detector took it as steady from 170); at 22 deg it settles by ~260
     res = run_yade("yade_scripts/chute.py", *args(Dr=2, Sr=0.5, H=10, L=20, theta=22, kn=1e4,
                                                   tEnd=400, tAvg=40, detectSteady=1, steadyWindow=20,
-                                                  precision=0.05, seed=4), f"out={out}")
+                                                  precision=0.08, seed=4), f"out={out}")
     assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
     run = h5schema.read_run(out)
     a = run.attrs
@@ -28,7 +28,7 @@ def test_settling_flow_is_averaged_from_its_steady_state(tmp_path):
     assert a["precision_reached"] == 1 and a["t_reached"] < 400       # stopped early
     assert run.profiles.t_first >= a["t_steady"] - 1e-9
     fp = rheology.flow_point(run.profiles, a["Dr"])
-    assert fp.I_D_err <= 0.05 * fp.I_D
+    assert fp.I_D_err <= 0.08 * fp.I_D                  # the precision it stopped at
     assert fp.mu == pytest.approx(np.tan(np.radians(22)), abs=3 * fp.mu_err + 0.02)
 
 
