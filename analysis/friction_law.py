@@ -46,11 +46,6 @@ KIND_NAMES = {"c": "steady", "a": "slow ramp", "b": "ramp pair", "ramp": "ramp"}
 fittable, fit_groups, points = laws.fittable, laws.fit_groups, laws.points
 
 
-def mixture(attrs):
-    """(Dr, Sr) key of a result's attributes (lib.physics.params.mixture_key)."""
-    return params.mixture_key(attrs["Dr"], attrs["Sr"])
-
-
 def load_points(paths, bad=None, costs=None):
     """lib.study.laws.points of the run and ramp files ``paths`` (a command line's: each read
     once into a catalogue, lib.study.catalogue.of_files); skipped results and unreadable files

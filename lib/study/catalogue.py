@@ -210,11 +210,10 @@ def entry(path, kind=None):
 def _entry(path, kind, held=None):
     """The entry of ``path``, from what lib.run.h5schema.read_result gave (``held``) if given."""
     if kind == "ramp":
-        attrs, data = held if held is not None else h5schema.read_ramp(path)
-        src = str(attrs.get("ramp_source", attrs.get("source", "")))
-        a = attrs
-        run, ramp = None, (attrs, data)
-        usable = "" if attrs.get("status") == "complete" else f"status {attrs.get('status')!r}"
+        a, data = held if held is not None else h5schema.read_ramp(path)
+        src = str(a.get("ramp_source", a.get("source", "")))
+        run, ramp = None, (a, data)
+        usable = "" if a.get("status") == "complete" else f"status {a.get('status')!r}"
         theta = float(a.get("theta", a.get("ramp_theta0", math.nan)))
         work = math.nan
     else:
@@ -333,21 +332,15 @@ def _finished(directory):
     ...') directly in ``directory`` and in its ``ramps/``, in the order of
     lib.study.results.finished, each file opened once (lib.run.h5schema.read_result):
     temporaries, summary tables, unreadable and foreign files are left out."""
-    import glob
-    paths = glob.glob(os.path.join(directory, "*.h5")) + glob.glob(
-        os.path.join(directory, "ramps", "*.h5"))
     out = []
-    for p in sorted(paths):
-        if os.path.basename(p).startswith((".tmp", "summary")):
-            continue
+    for p in results.result_paths(directory):
         try:
             kind, held = h5schema.read_result(p)
         except h5schema.Unreadable:
             continue
         if kind is None:
             continue
-        status = str((held[0] if kind == "ramp" else held.attrs).get("status", ""))
-        if status == "complete" or status.startswith("failed"):
+        if results.is_finished(str((held[0] if kind == "ramp" else held.attrs).get("status", ""))):
             out.append((p, kind, held))
     return out
 

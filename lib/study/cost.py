@@ -66,26 +66,31 @@ def calibrated_rate(folder=COMMITTED, attrs=None):
     if the folder has none. Read once per folder and process; ``attrs``, the root attributes
     of the folder's chute results (``*.h5`` directly in it) if a caller has read them already
     (lib.study.catalogue.read), spares reading them again."""
-    if folder not in _CALIBRATED and attrs is not None:
+    if folder not in _CALIBRATED:
+        if attrs is None:
+            attrs = _rate_attrs(folder)
         rates = [a.get("particle_steps_per_s") for a in attrs if a.get("status") == "complete"]
         _CALIBRATED[folder] = measured_rate(r for r in rates if r is not None) or RATE
-    if folder not in _CALIBRATED:
-        import glob
-        import h5py
-        rates = []
-        for path in sorted(glob.glob(os.path.join(folder, "*.h5"))):
-            try:                        # two root attributes only (lib.run.h5schema names them)
-                with h5py.File(path, "r") as f:
-                    status = f.attrs.get("status")
-                    rate = f.attrs.get("particle_steps_per_s")
-            except OSError:
-                continue                # not a result (a temporary, a damaged file)
-            if isinstance(status, bytes):
-                status = status.decode()
-            if status == "complete" and rate is not None:
-                rates.append(rate)
-        _CALIBRATED[folder] = measured_rate(rates) or RATE
     return _CALIBRATED[folder]
+
+
+def _rate_attrs(folder):
+    """[{status, particle_steps_per_s}] of the ``*.h5`` directly in ``folder``: two root
+    attributes only (lib.run.h5schema names them); files that cannot be opened are left out
+    (a temporary, a damaged file)."""
+    import glob
+    import h5py
+    out = []
+    for path in sorted(glob.glob(os.path.join(folder, "*.h5"))):
+        try:
+            with h5py.File(path, "r") as f:
+                status = f.attrs.get("status")
+                rate = f.attrs.get("particle_steps_per_s")
+        except OSError:
+            continue
+        out.append({"status": status.decode() if isinstance(status, bytes) else status,
+                    "particle_steps_per_s": rate})
+    return out
 
 
 def work_seconds(attrs, rate=None):

@@ -21,7 +21,7 @@ import numpy as np
 from lib.run import h5schema, inputs, summary
 from lib.physics.scene import Bed, Grains, Start
 
-__all__ = ["why_unusable", "finished", "kind_of", "state", "run_status", "complete", "failed_before",
+__all__ = ["why_unusable", "result_paths", "is_finished", "finished", "kind_of", "state", "run_status", "complete", "failed_before",
            "outcome", "ran_to_end", "upgraded", "start_to_npz", "start_from_npz", "bring", "sizes",
            "unreadable", "tracked", "committed_problem"]
 
@@ -107,13 +107,25 @@ def ran_to_end(path):
     return state(path)[1] == "complete"
 
 
+def result_paths(directory):
+    """Sorted paths of the files named as results directly in ``directory`` and in its
+    ``ramps/`` subfolder: ``*.h5``, temporaries (``.tmp*``) and summary tables left out."""
+    paths = glob.glob(os.path.join(directory, "*.h5")) + glob.glob(
+        os.path.join(directory, "ramps", "*.h5"))
+    return [p for p in sorted(paths) if not os.path.basename(p).startswith((".tmp", "summary"))]
+
+
+def is_finished(status):
+    """True for the ``status`` of a finished result: 'complete' (steady or not) or
+    'failed: ...' (a numerically broken run is a measurement too)."""
+    return status == "complete" or status.startswith("failed")
+
+
 def finished(directory):
     """Sorted paths of the finished results (runs and ramps) directly in ``directory`` and in
     its ``ramps/`` subfolder."""
-    paths = glob.glob(os.path.join(directory, "*.h5")) + glob.glob(
-        os.path.join(directory, "ramps", "*.h5"))
     out = []
-    for p in sorted(paths):
+    for p in result_paths(directory):
         kind = kind_of(p)
         if kind is None:
             continue
@@ -122,8 +134,7 @@ def finished(directory):
                 status = f.attrs.get("status", "")
         except h5schema.Unreadable:
             continue
-        status = status.decode() if isinstance(status, bytes) else str(status)
-        if status == "complete" or status.startswith("failed"):
+        if is_finished(status.decode() if isinstance(status, bytes) else str(status)):
             out.append(p)
     return out
 
@@ -135,13 +146,8 @@ def unreadable(directory, seen=None):
     report instead of passing over (a campaign table, ``kind`` 'campaign table', is not one).
     ``seen``, a dict kept by a caller that asks again (a watch), remembers each file's verdict
     by (path, size, mtime), so that a file is read again only once it has changed."""
-    paths = glob.glob(os.path.join(directory, "*.h5")) + glob.glob(
-        os.path.join(directory, "ramps", "*.h5"))
     bad = []
-    for p in sorted(paths):
-        name = os.path.basename(p)
-        if name.startswith((".tmp", "summary")):
-            continue
+    for p in result_paths(directory):
         try:
             st = os.stat(p)
         except FileNotFoundError:
