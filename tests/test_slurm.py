@@ -999,7 +999,7 @@ def test_reproduce_slurm_runs_the_whole_study_in_rounds_as_the_local_path(cluste
         for pid in runs:
             first_seen.setdefault(pid, time.time())
         laws = [pid for pid, line in runs.items() if "-extended" not in line
-                and "-init_chute-Dr2-Sr0.5-theta18" in line and time.time() > first_seen[pid] + 3]
+                and "-init_chute-Dr2-Sr0.5-theta18" in line and time.time() > first_seen[pid] + 1]
         if killed is None and laws:
             os.kill(laws[0], 9)             # a law run of Dr 2 Sr 1/2, under way
             killed = runs[laws[0]]
