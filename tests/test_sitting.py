@@ -2,6 +2,7 @@
 the deadline are not started, jobs still running at it checkpoint and stop."""
 import datetime
 import os
+import re
 import signal
 import subprocess
 import time
@@ -102,7 +103,9 @@ def test_run_interrupted_passes_sigterm_on_to_its_jobs(tmp_path):
     while time.time() < deadline and not list(out.glob("logs/*.log")):
         time.sleep(0.5)
     log = next(out.glob("logs/*.log"))
-    while time.time() < deadline and "t=" not in log.read_text():
+    # a progress line (it starts with "t="; the calibration line's "dt=" comes before the
+    # run's signal handler is installed)
+    while time.time() < deadline and not re.search(r"^t=", log.read_text(), re.M):
         time.sleep(0.5)
     proc.send_signal(signal.SIGTERM)
     stdout, stderr = proc.communicate(timeout=300)
