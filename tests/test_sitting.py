@@ -2,7 +2,6 @@
 the deadline are not started, jobs still running at it checkpoint and stop."""
 import datetime
 import os
-import re
 import signal
 import subprocess
 import time
@@ -103,10 +102,10 @@ def test_run_interrupted_passes_sigterm_on_to_its_jobs(tmp_path):
     while time.time() < deadline and not list(out.glob("logs/*.log")):
         time.sleep(0.5)
     log = next(out.glob("logs/*.log"))
-    # a progress line (it starts with "t="; the calibration line's "dt=" comes before the
-    # run's signal handler is installed)
-    while time.time() < deadline and not re.search(r"^t=", log.read_text(), re.M):
-        time.sleep(0.5)
+    # the calibration line: the scene is being built, the run not started; a SIGTERM now
+    # must still leave a checkpoint
+    while time.time() < deadline and "chute: kn=" not in log.read_text():
+        time.sleep(0.05)
     proc.send_signal(signal.SIGTERM)
     stdout, stderr = proc.communicate(timeout=300)
     assert proc.returncode == 4, stdout[-2000:] + stderr[-2000:]

@@ -116,6 +116,8 @@ class Chute:
         wall0 = time.time()
         t0, iter0 = O.time, O.iter
         last_ckpt = wall0
+        if self.interrupted is not None:        # a signal while the scene was built: keep it
+            self.save(ckpts, self.wall_before)
         while (O.iter < n_total and self.failure is None and not self.policy.precision_reached
                and self.interrupted is None):
             # to the next multiple of chunk: a run stopped by a signal mid-chunk resumes to
@@ -177,8 +179,17 @@ class Chute:
             frames=self.frames.result(*state.read_bed().T) if len(self.frames) else None)
 
 
+class _Setup:
+    """Stands for the run while its scene is built or loaded: a SIGTERM then (a sitting's
+    deadline, a SLURM preemption) is remembered and stops the run at its start, with a
+    checkpoint, instead of killing YADE."""
+    interrupted = None
+
+
 def main(argv):
     import __main__
+    setup = _Setup()
+    stop_on_signal(setup, "chute.py")
     try:
         p, cal = read_params(argv)
         out = p["out"] or params.default_out(p)
@@ -223,6 +234,7 @@ def main(argv):
               f"{meta['N_bed']} bed disks, deposit nu={meta['nu_deposit']:.3f}, cell "
               f"{cell.lx:g} x {cell.ly:.4g} x {cell.lz:.3g}", flush=True)
     __main__.chute_run = chute                     # the PyRunner's command refers to it
+    chute.interrupted = setup.interrupted
     stop_on_signal(chute, "chute.py", O.pause)     # checkpoint and exit 4 instead of losing work
     O.timingEnabled = bool(p["timing"])
     if done:                    # the run was finished but its result not written
