@@ -4,12 +4,12 @@
 
 Each complete chute result whose flow is 'steady' gives one point (<I_D>, <mu*>) with its
 honest errors (lib.run.summary); each theta-ramp file gives one point per window, its errors
-scaled to the windows' scatter about the ramp's trend (lib.physics.friction.window_errors; a ramp with
+scaled to the windows' scatter about the ramp's trend (lib.physics.lawfit.window_errors; a ramp with
 too few windows to measure it is skipped with the reason). Points are
 grouped by mixture {Dr; Sr} (Sr = 0 is the quasi-monodisperse reference, whatever Dr says) and
 by method (lib/study/frictionmethods.py): 'c' the steady runs, 'a' the slow ramps, 'b' the fast
 up-down ramp pairs, 'ramp' ramps at any other rate. Every group with at least three points
-at two or more slopes is fitted with errors in both I_D and mu* (lib/physics/friction.py, York's
+at two or more slopes is fitted with errors in both I_D and mu* (lib/physics/lawfit.py, York's
 line: no regression dilution by the windows' scatter in I_D). Writes DIR/friction_law.csv
 (columns kind (the method), Dr, Sr, n, phi, phi_err, b, b_err, cov (of phi and b), chi2, dof)
 and DIR/friction_law.png.

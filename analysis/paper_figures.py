@@ -44,7 +44,7 @@ import numpy as np  # noqa: E402
 
 from analysis import friction_law  # noqa: E402
 from lib.study import catalogue, csvtable, frictionmethods  # noqa: E402
-from lib.physics import errors, friction, params, rheology  # noqa: E402
+from lib.physics import errors, lawfit, params, rheology  # noqa: E402
 from lib.run import inputs, summary  # noqa: E402
 
 def find_files(dirs):
@@ -389,7 +389,7 @@ def table(runs, fits, path, theta, skipped=None):
                           f"{c.I_ratio:.2f} ± {c.I_ratio_err:.2f}")
                 beta = f"{c.beta:.2f} ± {c.beta_err:.2f} ({c.D_lo:.1f}-{c.D_hi:.1f})"
             if mono_fit is not None and key != (1.0, 0.0):
-                d_mu, d_err = friction.offset(fp.mu, fp.mu_err, fp.I_D, fp.I_D_err, mono_fit)
+                d_mu, d_err = lawfit.offset(fp.mu, fp.mu_err, fp.I_D, fp.I_D_err, mono_fit)
                 off = f"{d_mu:+.4f} ± {d_err:.4f}"
             pr = run.profiles
             d = rheology.mean_diameter(pr.nu_s, pr.nu_l, key[0])
@@ -419,7 +419,7 @@ def table(runs, fits, path, theta, skipped=None):
               "quasi-monodisperse I at the same pressure (lib.physics.rheology.collapse); beta: the "
               "length d_s D^beta whose inertial number collapses best (1: I_D, 0: d_s), fitted "
               "over the D range given; mu* - mono law: <mu*> minus phi + b <I_D> of the "
-              "quasi-monodisperse steady fit (lib.physics.friction.offset) - at a fixed slope a "
+              "quasi-monodisperse steady fit (lib.physics.lawfit.offset) - at a fixed slope a "
               "mixture whose <I_D> is low by dI sits b dI above the law."]
     with open(path, "w") as f:
         f.write("\n".join(lines) + "\n")

@@ -143,16 +143,16 @@ def test_collapse_finds_the_length_that_makes_the_inertial_number_flat(beta):
 
 
 def test_offset_from_a_friction_law_carries_the_fit_covariance():
-    from lib.physics import friction
+    from lib.physics import lawfit
     rng = np.random.default_rng(2)
     x = np.linspace(0.03, 0.14, 6)
-    fit = friction.fit_friction_law(x, PHI + B * x + 0.002 * rng.normal(size=6),
+    fit = lawfit.fit_friction_law(x, PHI + B * x + 0.002 * rng.normal(size=6),
                                     np.full(6, 0.002))
-    d, err = friction.offset(PHI + B * 0.05 + 0.01, 0.0, 0.05, 0.0, fit)
+    d, err = lawfit.offset(PHI + B * 0.05 + 0.01, 0.0, 0.05, 0.0, fit)
     assert d == pytest.approx(0.01, abs=3 * err)
     # the law's own error at x: from the covariance, smaller than phi_err + x b_err
     assert 0 < err < fit.phi_err + 0.05 * fit.b_err
-    d2, err2 = friction.offset(PHI + B * 0.05, 0.003, 0.05, 0.001, fit)
+    d2, err2 = lawfit.offset(PHI + B * 0.05, 0.003, 0.05, 0.001, fit)
     assert err2 > np.hypot(0.003, fit.b * 0.001)
 
 

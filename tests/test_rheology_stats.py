@@ -133,7 +133,7 @@ def test_flow_point_of_a_synthetic_bagnold_layer():
 
 
 def test_friction_fit_recovers_parameters_within_errors():
-    from lib.physics.friction import fit_friction_law
+    from lib.physics.lawfit import fit_friction_law
     rng = np.random.default_rng(4)
     phi, b = 0.27, 0.55
     hits = 0
@@ -148,7 +148,7 @@ def test_friction_fit_recovers_parameters_within_errors():
 
 
 def test_friction_fit_with_errors_in_x():
-    from lib.physics.friction import fit_friction_law
+    from lib.physics.lawfit import fit_friction_law
     x = np.array([0.05, 0.1, 0.15, 0.2, 0.25])
     f = fit_friction_law(x, 0.3 + 0.5 * x, np.full(5, 0.01), np.full(5, 0.01))
     assert f.phi == pytest.approx(0.3) and f.b == pytest.approx(0.5)
@@ -160,7 +160,7 @@ def test_friction_fit_is_not_flattened_by_scatter_in_I_D():
     """Ramp windows scatter in I_D by a good part of the range (D_r = 8: 0.03 of 0.04); a fit
     of mu* on I_D as if I_D were exact gives b x var(true) / var(measured) (here ~0.4 b).
     With the errors in I_D the line is York's: b within its error, the error honest."""
-    from lib.physics.friction import fit_friction_law
+    from lib.physics.lawfit import fit_friction_law
     rng = np.random.default_rng(7)
     pulls, naive = [], []
     for trial in range(200):
@@ -176,7 +176,7 @@ def test_friction_fit_is_not_flattened_by_scatter_in_I_D():
 
 
 def test_friction_fit_limits_and_symmetry():
-    from lib.physics.friction import fit_friction_law
+    from lib.physics.lawfit import fit_friction_law
     rng = np.random.default_rng(3)
     x = rng.uniform(0.02, 0.3, 15)
     sy, sx = rng.uniform(0.005, 0.02, 15), rng.uniform(0.005, 0.02, 15)
@@ -195,7 +195,7 @@ def test_friction_fit_limits_and_symmetry():
 
 
 def test_serial_points_widen_the_errors_when_their_noise_is_correlated():
-    from lib.physics.friction import fit_friction_law
+    from lib.physics.lawfit import fit_friction_law
     rng = np.random.default_rng(5)
     n = 200
     x = np.linspace(0.03, 0.15, n)
@@ -208,7 +208,7 @@ def test_serial_points_widen_the_errors_when_their_noise_is_correlated():
 
 
 def test_window_errors_come_to_the_windows_scatter_about_the_trend():
-    from lib.physics.friction import window_errors
+    from lib.physics.lawfit import window_errors
     rng = np.random.default_rng(2)
     theta = np.linspace(17, 21, 200)
     stated = np.linspace(0.002, 0.004, 200)

@@ -118,7 +118,7 @@ def basal_shear(pr, margin=rheology.CENTRAL_MARGIN, base=3.0):
 def law_difference(fit, ref):
     """(z_phi, z_b): how many combined standard errors a mixture's law (eq. 7) lies from the
     reference law (the quasi-monodisperse one, eq. 2). ``fit``, ``ref``: mappings with phi,
-    phi_err, b, b_err (lib.physics.friction.LineFit fields)."""
+    phi_err, b, b_err (lib.physics.lawfit.LineFit fields)."""
     return tuple(float((fit[q] - ref[q]) / np.hypot(fit[q + "_err"], ref[q + "_err"]))
                  for q in ("phi", "b"))
 

@@ -16,7 +16,7 @@ import math
 import numpy as np
 from scipy import stats as sps
 
-from lib.physics import friction
+from lib.physics import lawfit
 
 __all__ = ["Point", "Law", "Locality", "SIGNIFICANCE", "fit", "implied_b", "locality", "large_layers"]
 
@@ -42,7 +42,7 @@ class Point:
 
 @dataclasses.dataclass(frozen=True)
 class Law:
-    """A line through points: lib.physics.friction.LineFit's phi, b, errors, chi^2 (unscaled), dof, n."""
+    """A line through points: lib.physics.lawfit.LineFit's phi, b, errors, chi^2 (unscaled), dof, n."""
 
     phi: float
     phi_err: float
@@ -75,10 +75,10 @@ class Locality:
 
 def fit(points) -> Law | None:
     """The law (eq. 7) through ``points`` (York fit with errors in I_D and mu*,
-    lib.physics.friction), None for fewer than two slopes. chi^2 is the fit's own, before any scaling."""
+    lib.physics.lawfit), None for fewer than two slopes. chi^2 is the fit's own, before any scaling."""
     if len({round(p.theta, 6) for p in points}) < 2:
         return None
-    f = friction.fit_friction_law([p.I_D for p in points], [p.mu for p in points],
+    f = lawfit.fit_friction_law([p.I_D for p in points], [p.mu for p in points],
                                   [p.mu_err for p in points], [p.I_D_err for p in points])
     return Law(phi=f.phi, phi_err=f.phi_err, b=f.b, b_err=f.b_err, chi2=f.chi2, dof=f.dof, n=f.n)
 

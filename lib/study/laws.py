@@ -7,7 +7,7 @@ A point is (key, kind, theta, I_D, I_D_err, mu, mu_err): key the mixture (Dr, Sr
 says), kind the method (lib.study.frictionmethods: 'c' the steady runs, 'a' the slow ramps,
 'b' the fast up-down ramp pairs, 'ramp' ramps at any other rate), theta in deg. Every group
 with at least three points at two or more slopes is fitted with errors in both I_D and mu*
-(lib.physics.friction, York's line: no regression dilution by the windows' scatter in I_D).
+(lib.physics.lawfit, York's line: no regression dilution by the windows' scatter in I_D).
 Pure functions of catalogue entries; analysis/friction_law.py is their command line and
 figure.
 """
@@ -18,7 +18,7 @@ import os
 
 import numpy as np
 
-from lib.physics import friction, params
+from lib.physics import lawfit, params
 from lib.study import cost, frictionmethods, results
 
 __all__ = ["FIELDS", "KINDS", "STEADY", "LOST", "TO_TARGETS", "points", "fittable",
@@ -39,7 +39,7 @@ def points(entries, costs=None, skipped=None):
     theta ramps, lib.study.catalogue.Entry) in their order: a measured steady run gives one
     point (its flow summary with the honest errors, lib.run.summary.of), a ramp one per window,
     its errors scaled to the windows' scatter about the ramp's trend
-    (lib.physics.friction.window_errors).
+    (lib.physics.lawfit.window_errors).
 
     ``skipped``, a list if given, gets (path, reason) of every entry that gave no point (a run
     that is no measured steady flow, a ramp with too few windows). ``costs``, a dict if given,
@@ -56,9 +56,9 @@ def points(entries, costs=None, skipped=None):
         if e.kind == "ramp":
             attrs, ramp = e.ramp
             kind = frictionmethods.method_of("ramp", attrs) or "ramp"
-            # a window's errors understate its scatter: scaled to it (lib.physics.friction)
+            # a window's errors understate its scatter: scaled to it (lib.physics.lawfit)
             try:
-                errs = {q: friction.window_errors(ramp["theta"], ramp[q], ramp[q + "_err"])
+                errs = {q: lawfit.window_errors(ramp["theta"], ramp[q], ramp[q + "_err"])
                         for q in ("I_D", "mu_star")}
             except ValueError as err:
                 if skipped is not None:
@@ -111,7 +111,7 @@ def fit_groups(pts):
             xe = np.where(np.isfinite(xe), xe, 0.0)
             ye = np.where(np.isfinite(ye) & (ye > 0), ye, np.nanmedian(ye[ye > 0]) if np.any(ye > 0) else 0.01)
             # a ramp's points are successive windows, correlated (in file and time order)
-            f = friction.fit_friction_law(x, y, ye, xe, serial=kind != STEADY)
+            f = lawfit.fit_friction_law(x, y, ye, xe, serial=kind != STEADY)
             rows.append(dict(kind=kind, Dr=key[0], Sr=key[1], n=f.n, phi=f.phi, phi_err=f.phi_err,
                              b=f.b, b_err=f.b_err, cov=f.cov, chi2=f.chi2, dof=f.dof))
     return rows
