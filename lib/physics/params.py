@@ -47,7 +47,7 @@ ROLES = {
     "profile": "a mixture's run from a deposit: its row of the study (the campaign's seed)",
     "replica": "a run from a deposit like a profile run, with another seed",
     "continued": "a profile run continued at its slope from its final state",
-    "law": "a friction-law run up from the mixture's start state",
+    "law": "a friction-law point: a run up from the mixture's start state (or from its deposit)",
     "below": "a friction-law run under the start slope, from the start state",
     "law-continued": "a law or below run continued at its slope",
     "extension": "a steady result averaged longer at its slope (detectSteady=0)",
