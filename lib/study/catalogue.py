@@ -12,7 +12,8 @@ role           what the result is
 profile        a mixture's run from a deposit: its row of the study (the campaign's seed)
 replica        a run from a deposit like a profile run, with another seed
 continued      a profile run continued at its slope from its final state (not steady by its cap)
-law            a friction-law run up from the mixture's start state (method c, campaigns/friction)
+law            a friction-law point: a run up from the mixture's start state (method c,
+               campaigns/friction), or from its deposit (campaigns/independent.table)
 below          a friction-law run under the start slope, from the start state
 law-continued  a law or below run continued at its slope (not steady by its cap)
 extension      a steady result averaged longer at its slope (detectSteady=0, averaged whole)
