@@ -1,10 +1,16 @@
 """Markdown of the generated docs: numbers with their errors, and the generated blocks of a page
 (``<!-- generated:NAME -->`` ... ``<!-- /generated:NAME -->``) that analysis/study_docs.py
-fills and checks."""
+fills and checks. The precision of a number is lib.study.datatable's (:func:`pm`, :func:`cell`)."""
 import math
+import os
 import re
+import sys
 
-__all__ = ["pm", "fill", "hand_numbers"]
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+from lib.study.datatable import Measured, decimals, number  # noqa: E402
+
+__all__ = ["pm", "cell", "cells", "fill", "hand_numbers"]
 
 
 def pm(x, e, digits=2):
@@ -13,9 +19,28 @@ def pm(x, e, digits=2):
         return "–"
     if e is None or not math.isfinite(e) or e <= 0:
         return f"{x:.4g}"
-    decimals = max(0, digits - 1 - int(math.floor(math.log10(e))))
-    decimals = min(decimals, 6)
-    return f"{x:.{decimals}f} ± {e:.{decimals}f}"
+    d = decimals(e, digits)
+    return f"{x:.{d}f} ± {e:.{d}f}"
+
+
+def cell(v, fmt="g"):
+    """The markdown of one cell of a lib.study.datatable.Table: a Measured number as
+    :func:`pm`, a bool as yes / no, a tuple as its items joined by ', ', a number by its
+    column's format spec ``fmt``, None or NaN as '–', a label as it is."""
+    if isinstance(v, Measured):
+        return pm(v.value, v.err)
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, tuple):
+        return ", ".join(cell(x, fmt) for x in v)
+    if v is None or isinstance(v, (int, float)):
+        return number(v, fmt)
+    return str(v)
+
+
+def cells(table, record):
+    """{column name: markdown} of one record (lib.study.datatable.Table.records) of ``table``."""
+    return {c.name: cell(record[c.name], c.fmt) for c in table.columns}
 
 
 def fill(text, name, body):
