@@ -1,8 +1,9 @@
 """The "Is the law local?" blocks of docs/study.md: the weight balance of the consistent fields
 bin by bin, their dependence on the kernel width, and the friction law across heights (lib.physics.cg,
-lib.physics.locality). Each function takes the chute runs' entries of the study's catalogue
-(lib.study.catalogue, analysis/study_docs.load) and returns markdown; :func:`figure` draws mu*(I_D) coloured by H and b against H."""
-import dataclasses
+lib.physics.locality). The balance and width tables render lib.study.consistent's data; the
+others take the chute runs' entries of the study's catalogue (lib.study.catalogue,
+analysis/study_docs.load) and return markdown; :func:`figure` draws mu*(I_D) coloured by H and
+b against H."""
 import math
 import os
 import sys
@@ -15,83 +16,75 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from analysis.markdown import pm  # noqa: E402
+from analysis.markdown import cell, cells, pm  # noqa: E402
 from lib.physics import cg, claims, locality, params, rheology  # noqa: E402
 from lib.run import summary  # noqa: E402
+from lib.study import consistent  # noqa: E402
 
 __all__ = ["WIDTHS", "consistent_runs", "points", "balance_table", "width_table",
            "locality_table", "figure", "claims_rows"]
 
-#: kernel widths (d_s) at which the fields are compared: half a small grain to half the largest
-WIDTHS = (0.5, 1.0, 2.0, 4.0)
-
-
-def consistent_runs(runs, steady=True):
-    """The runs of ``runs`` whose profiles carry the coarse-graining sums: the usable steady
-    ones, or with ``steady`` False every complete one (the balance holds in a slowly changing
-    flow too: a drift of v_x by 0.5 over 500 t0 moves P by less than 0.1 %)."""
-    return [e for e in runs if e.run.profiles is not None and e.run.profiles.cg is not None
-            and (e.steady if steady else e.status == "complete")]
+WIDTHS = consistent.WIDTHS
+consistent_runs = consistent.consistent_runs
+#: rows of a long per-run list kept on the page; the whole list is its CSV in docs/study/
+WORST = 3
 
 
 def _label(r):
-    a = r.attrs
-    return (f"{params.mixture_name(a['Dr'], a['Sr'])}, H {a['H']:g}, {a['theta']:g}°"
-            + ("" if a.get("steady") == "steady" else f" ({a.get('steady')})"))
+    """A flow's name from a record of lib.study.consistent's tables."""
+    return (f"{r['mixture']}, H {r['H']:g}, {r['theta']:g}°"
+            + ("" if r["state"] == "steady" else f" ({r['state']})"))
 
 
-def balance(pr, theta):
-    """Over the central bins where the balance is checked (lib.physics.rheology.balance_bins):
-    (largest |P/P_w - 1|, median block error of
-    P/P_w - 1, largest |P - P_w| in its block errors, bins left out) of profiles ``pr``
-    (lib.physics.rheology.momentum_balance, weight_load's P_w)."""
-    _, _, central = rheology.central_part(pr)
-    c = rheology.balance_bins(pr)
-    if not c.any():
-        return math.nan, math.nan, math.nan, int(central.sum())
-    b = rheology.momentum_balance(pr, theta, c)
-    return (b.rel_max, float(np.median(b.rel_err)),
-            float(np.max(np.abs(b.rel / b.rel_err))), int((central & ~c).sum()))
-
-
-def balance_table(runs):
-    """Markdown: per consistent result, the weight balance over the central part with the
-    consistent fields (kernel of :data:`lib.physics.cg.WIDTH`) and with the mixed ones of the same run
-    (branch stress on slabs against the integral of nu), the statistical error, and how many
-    samples were averaged."""
+def balance_table(t, csv_name="balance.csv"):
+    """Markdown of lib.study.consistent.balances ``t``: the results that balance the weight
+    least well with the consistent fields, and how far the whole list (the CSV ``csv_name`` of
+    docs/study/) goes, for those and for the mixed fields of the same runs."""
+    if not len(t):
+        return "No result with the consistent fields yet."
     rows = ["| flow | samples | consistent: max \\|P/P_w − 1\\| | its error (median) | max z "
             "| mixed on the same run: max \\|P/P_w − 1\\| |", "|---|---|---|---|---|---|"]
-    for r in (e.run for e in consistent_runs(runs, steady=False)):
-        pr, th = r.profiles, r.attrs["theta"]
-        dev, err, z, _ = balance(pr, th)
-        _, _, c = rheology.central_part(pr)
-        p, _ = rheology.pressure_shear(pr.sigma)
-        mixed_w, _ = rheology.weight_above(pr.edges, pr.nu, th)
-        mixed = float(np.max(np.abs(p[c] / mixed_w[c] - 1))) if c.any() else math.nan
-        rows.append(f"| {_label(r)} | {pr.n_samples} | {dev:.4f} | {err:.4f} | {z:.1f} | "
-                    f"{mixed:.3f} |")
-    if len(rows) == 2:
-        return "No result with the consistent fields yet."
+    worst = sorted(t.records(), key=lambda r: -np.nan_to_num(r["deviation"], nan=-1))[:WORST]
+    for r in worst:
+        c = cells(t, r)
+        rows.append(f"| {_label(r)} | {c['samples']} | {c['deviation']} | {c['deviation_err']} "
+                    f"| {c['z_max']} | {c['mixed_deviation']} |")
+    fmt = lambda q, x: cell(x, t.fmt(q))  # noqa: E731
+    rows += ["", f"The {WORST} results that balance least well, of {len(t)} "
+             f"([{csv_name}](study/{csv_name}) has them all): with the consistent fields every "
+             f"result balances to {fmt('deviation', float(np.nanmax(t.column('deviation'))))} or better, "
+             f"every bin within {fmt('z_max', float(np.nanmax(t.column('z_max'))))} of its errors; the mixed fields of "
+             f"the same runs miss by up to {fmt('mixed_deviation', float(np.nanmax(t.column('mixed_deviation'))))}."]
     return "\n".join(rows)
 
 
-def width_table(runs, widths=WIDTHS):
-    """Markdown: <I_D> (with its error) and the largest |P/P_w - 1| of each consistent result
-    with the kernel of each width in ``widths`` (d_s): a plateau is where they do not move."""
-    head = " | ".join(f"w = {w:g}" for w in widths)
-    rows = [f"| flow | quantity | {head} |", "|---|---|" + "---|" * len(widths)]
-    for r in (e.run for e in consistent_runs(runs, steady=False)):
-        fp, dev = [], []
-        for w in widths:
-            pr = cg.consistent(r.profiles, w)
-            s = summary.flow_summary(dataclasses.replace(r, profiles=pr, summary=None))
-            fp.append(pm(s["I_D"], s["I_D_err"]))
-            b = balance(pr, r.attrs["theta"])
-            dev.append(f"{b[0]:.3f}" + (f" ({b[3]} bins reach the bed)" if b[3] else ""))
-        rows.append(f"| {_label(r)} | ⟨I_𝒟⟩ | {' | '.join(fp)} |")
-        rows.append(f"| | max \\|P/P_w − 1\\| | {' | '.join(dev)} |")
-    if len(rows) == 2:
+def width_table(t, csv_name="widths.csv"):
+    """Markdown of lib.study.consistent.widths ``t``: the results whose <I_D> moves most with
+    the kernel width (lib.study.consistent.spread), each width's <I_D> and balance; the whole
+    list is the CSV ``csv_name`` of docs/study/."""
+    if not len(t):
         return "No result with the consistent fields yet."
+    ws = sorted(set(t.column("w")))
+    moves = consistent.spread(t)
+    by_flow = {}
+    for r in t.records():
+        by_flow.setdefault(r["result"], []).append(r)
+    rows = [f"| flow | quantity | {' | '.join(f'w = {w:g}' for w in ws)} | ⟨I_𝒟⟩ moves by "
+            "(its errors) |",
+            "|---|---|" + "---|" * (len(ws) + 1)]
+    for name in sorted(moves, key=lambda n: -np.nan_to_num(moves[n], nan=-1))[:WORST]:
+        at = by_flow[name]
+        c = [cells(t, r) for r in at]
+        dev = [x["deviation"] + (f" ({r['bins_at_bed']} bins reach the bed)" if r["bins_at_bed"]
+                                 else "") for x, r in zip(c, at)]
+        rows.append(f"| {_label(at[0])} | ⟨I_𝒟⟩ | {' | '.join(x['I_D'] for x in c)} "
+                    f"| {cell(moves[name], '.1f')} |")
+        rows.append(f"| | max \\|P/P_w − 1\\| | {' | '.join(dev)} | |")
+    flat = sum(1 for m in moves.values() if m <= 1)
+    rows += ["", f"The {WORST} results whose ⟨I_𝒟⟩ moves most with w, of {len(moves)} "
+             f"([{csv_name}](study/{csv_name}) has every width of every result): max − min of "
+             f"⟨I_𝒟⟩ over the widths whose kernel keeps clear of the bed, in the median of its "
+             f"errors; {flat} results stay within one error there, a plateau."]
     return "\n".join(rows)
 
 

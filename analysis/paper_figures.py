@@ -44,6 +44,7 @@ import numpy as np  # noqa: E402
 
 from analysis import friction_law  # noqa: E402
 from lib.study import catalogue, csvtable, frictionmethods  # noqa: E402
+from lib.study.reports import comparable  # noqa: E402
 from lib.physics import errors, lawfit, params, rheology  # noqa: E402
 from lib.run import inputs, summary  # noqa: E402
 
@@ -93,12 +94,6 @@ def _panel_title(key, run, theta):
     that stops there is shown at the lowest slope where it flows)."""
     th = run.attrs["theta"]
     return f"Dr={key[0]:g}, Sr={key[1]:g}" + ("" if abs(th - theta) < 1e-6 else f" (at {th:g} deg)")
-
-
-def comparable(keys, runs, theta):
-    """The mixtures of ``keys`` whose run is at ``theta``: only those can be compared with the
-    quasi-monodisperse layer at that slope (ratios, collapse)."""
-    return [k for k in keys if abs(runs[k].attrs["theta"] - theta) < 1e-6]
 
 
 def _finish(fig, panels, path, title):

@@ -204,32 +204,3 @@ def test_laws_table_says_which_law_misses_the_targets_and_the_work_that_would_me
     fits[0].update(b_err=0.05)                               # a law that meets them
     table = method_tables.laws_table(pts, fits, costs, left).splitlines()
     assert table[2].endswith("| yes | 10 | – |") and table[4].startswith("0 of 1 laws miss")
-
-
-def test_relaxation_table_finds_a_slower_first_block_of_the_runs_up_the_slope(tmp_path):
-    """Law runs from a steady neighbour whose first averaging block is 10 % slower: the first
-    block's I_D against the others, and its share of the point's mean (1 / 8 blocks)."""
-    import numpy as np
-
-    from lib.run import h5schema, summary
-    from tests.test_analysis import bagnold_run
-    start, _ = bagnold_run(17, sr=0.5, dr=4.0)
-    start.attrs.update(t_reached=900.0, t_steady=300.0)
-    h5schema.write_run(tmp_path / "s17.h5", start)
-    for seed, theta in ((1, 19), (2, 21), (3, 19)):
-        run, _ = bagnold_run(theta, sr=0.5, dr=4.0, seed=seed)
-        run.profiles.blocks["vx"][0] *= 0.9
-        run.attrs.update(init=str(tmp_path / "s17.h5"), t_reached=900.0, t_steady=150.0,
-                         t_avg_from=100.0)
-        if seed != 3:                    # the third was written before init_theta was kept
-            run.attrs.update(init_theta=17.0)
-        run.summary = dict(summary.flow_summary(run), error_model=summary.ERROR_MODEL)
-        h5schema.write_run(tmp_path / f"r{seed}.h5", run)
-    table = study_docs.relaxation_table(study_docs.load([str(tmp_path)])).splitlines()
-    assert len(table) == 3                               # no run down the slope
-    cells = [c.strip() for c in table[2].strip("|").split("|")]
-    assert cells[:4] == ["up from a gentler slope", "3", "150", "100"]
-    first, moved = (float(c.split(" ± ")[0]) for c in cells[4:6])
-    assert first == pytest.approx(-10.0, abs=0.5) and moved == pytest.approx(first / 8, abs=0.01)
-    assert float(cells[7]) == pytest.approx(moved / float(cells[6]), abs=0.02)
-    assert study_docs.relaxation_table([]) == "No law run from a steady neighbour yet."
