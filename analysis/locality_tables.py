@@ -16,9 +16,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from analysis.markdown import cell, cells, pm  # noqa: E402
-from lib.physics import cg, claims, locality, params, rheology  # noqa: E402
-from lib.run import summary  # noqa: E402
+from analysis.markdown import cell, cells, claim_row, pm  # noqa: E402
+from lib.physics import locality, params  # noqa: E402
 from lib.study import consistent  # noqa: E402
 
 __all__ = ["WIDTHS", "consistent_runs", "points", "balance_table", "width_table",
@@ -88,20 +87,7 @@ def width_table(t, csv_name="widths.csv"):
     return "\n".join(rows)
 
 
-def points(runs):
-    """lib.physics.locality.Point of every usable steady run of ``runs`` (the flow summary, lib.run.summary)."""
-    out = []
-    for e in runs:
-        r, a = e.run, e.attrs
-        if not e.steady:
-            continue
-        s = summary.of(r)
-        out.append(locality.Point(key=params.mixture_key(a["Dr"], a["Sr"]), H=float(a["H"]),
-                                  theta=float(a["theta"]),
-                                  I_D=s["I_D"], I_D_err=s["I_D_err"], mu=s["mu_star"],
-                                  mu_err=s["mu_star_err"],
-                                  consistent=r.profiles.weight is not None))
-    return out
+points = consistent.points
 
 
 def locality_table(pts):
@@ -180,60 +166,29 @@ def figure(pts, path):
 
 
 def claims_rows(runs, theta=params.THETA0, height=30.0):
-    """Markdown: claims (iii), (iv) and (vii) of the paper re-stated with the consistent fields,
-    from the consistent results of ``runs`` at ``theta`` (deg) and ``height`` (d_s), per
-    mixture the one averaged over the most samples:
-
-    (iii) the solid fraction of the centres on a kernel of half the largest grain (w = D_r / 2,
-    at least 1 d_s), which averages out the grain-scale layering of nu, stays within 0.05 of
-    0.8 over the central part; (iv) P follows the weight of the centres within 1 % in every
-    central bin, and sum tau / sum P is tan theta within 2 %; (vii) I_D / I_mono at equal
-    pressure (lib.physics.rheology.collapse) with both flows on the consistent fields."""
-    at = {}
-    for r in (e.run for e in consistent_runs(runs)):      # per mixture its most precise average: most samples
-        k = params.mixture_key(r.attrs["Dr"], r.attrs["Sr"])
-        if (float(r.attrs["theta"]) == theta and float(r.attrs["H"]) == height
-                and (k not in at or r.profiles.n_samples > at[k].profiles.n_samples)):
-            at[k] = r
-    if not at:
+    """Markdown of lib.study.consistent.claims_of: claims (iii), (iv) and (vii) of the paper
+    re-stated with the consistent fields, on the results of ``runs`` at ``theta`` (deg) and
+    ``height`` (d_s)."""
+    got = {c.name: c for c in consistent.claims_of(runs, theta, height)}
+    if not got:
         return "No result with the consistent fields at this slope and height yet."
-    lines = ["| claim | measure | per flow (consistent fields) | verdict |", "|---|---|---|---|"]
+    name = lambda k: params.mixture_name(*k)  # noqa: E731
 
-    def row(claim, measure, cells, verdicts):
-        ok = [v for v in verdicts.values()]
-        verdict = ("not measured" if not ok else "confirmed" if all(ok) else
-                   "refuted" if not any(ok) else "partly: fails for " + ", ".join(
-                       params.mixture_name(*k) for k, v in verdicts.items() if not v))
-        lines.append(f"| {claim} | {measure} | {'; '.join(cells) or '–'} | {verdict} |")
+    def row(key, claim, measure, cell_of):
+        c = got[key]
+        return claim_row(claim, measure, [cell_of(k, v) for k, v in c.values.items()],
+                         c.verdict, [name(k) for k in c.failed])
 
-    dens = {}
-    for k, r in at.items():
-        w = max(1.0, k[0] / 2)
-        pr = cg.consistent(r.profiles, w)
-        rho = cg.fields({q: getattr(pr.cg, q) for q in cg.SUMS},
-                        cg.kernel_weights(pr.cg.edges, pr.y, w))["rho"]
-        _, _, c = rheology.central_part(pr)
-        dens[k] = (w, float(rho[c].min()), float(rho[c].max()))
-    row("(iii) ν ≈ 0.8 across the layer", "solid fraction of the centres on a kernel of half "
-        "the largest grain: least and largest over the central part",
-        [f"{params.mixture_name(*k)} (w = {w:g}): {lo:.3f}–{hi:.3f}" for k, (w, lo, hi) in dens.items()],
-        {k: abs(lo - 0.8) <= 0.05 and abs(hi - 0.8) <= 0.05 for k, (_, lo, hi) in dens.items()})
-    wb = {k: claims.weight_balance(r.profiles, r.attrs["theta"]) for k, r in at.items()}
-    row("(iv) P and τ follow the weight (eq. 3)", "largest \\|P/P_w − 1\\| over the central part, "
-        "P_w the centres' weight on the same kernel; Στ/ΣP against tan θ",
-        [f"{params.mixture_name(*k)}: {v[0]:.4f}; {v[1]:.4f} vs {v[2]:.4f}" for k, v in wb.items()],
-        {k: v[0] <= 0.01 and abs(v[1] / v[2] - 1) < 0.02 for k, v in wb.items()})
-    mono = at.get((1.0, 0.0))
-    if mono is None:
-        row("(vii) I_𝒟 collapses on the quasi-monodisperse I where I does not",
-            "needs the quasi-monodisperse layer with the consistent fields at this slope", [], {})
-    else:
-        col = {k: rheology.collapse(r.profiles, k[0], mono.profiles) for k, r in at.items()
-               if k != (1.0, 0.0)}
-        row("(vii) I_𝒟 collapses on the quasi-monodisperse I where I does not",
-            "I_𝒟/I_mono and I/I_mono at equal pressure (central part), both consistent",
-            [f"{params.mixture_name(*k)}: {pm(c.I_D_ratio, c.I_D_ratio_err)}, "
-             f"{pm(c.I_ratio, c.I_ratio_err)}" for k, c in col.items()],
-            {k: abs(c.I_D_ratio - 1) <= max(2 * c.I_D_ratio_err, 0.15)
-             and abs(c.I_D_ratio - 1) < abs(c.I_ratio - 1) for k, c in col.items()})
+    lines = ["| claim | measure | per flow (consistent fields) | verdict |", "|---|---|---|---|",
+             row("iii", "(iii) ν ≈ 0.8 across the layer", "solid fraction of the centres on a "
+                 "kernel of half the largest grain: least and largest over the central part",
+                 lambda k, v: f"{name(k)} (w = {v[0]:g}): {v[1]:.3f}–{v[2]:.3f}"),
+             row("iv", "(iv) P and τ follow the weight (eq. 3)", "largest \\|P/P_w − 1\\| over "
+                 "the central part, P_w the centres' weight on the same kernel; Στ/ΣP against tan θ",
+                 lambda k, v: f"{name(k)}: {v[0]:.4f}; {v[1]:.4f} vs {v[2]:.4f}"),
+             row("vii", "(vii) I_𝒟 collapses on the quasi-monodisperse I where I does not",
+                 "I_𝒟/I_mono and I/I_mono at equal pressure (central part), both consistent"
+                 if got["vii"].extra["mono"] else
+                 "needs the quasi-monodisperse layer with the consistent fields at this slope",
+                 lambda k, v: f"{name(k)}: {cell(v[0])}, {cell(v[1])}")]
     return "\n".join(lines)

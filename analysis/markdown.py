@@ -10,7 +10,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from lib.study.datatable import Measured, decimals, number  # noqa: E402
 
-__all__ = ["pm", "cell", "cells", "fill", "hand_numbers"]
+__all__ = ["pm", "cell", "cells", "claim_row", "fill", "hand_numbers"]
 
 
 def pm(x, e, digits=2):
@@ -41,6 +41,14 @@ def cell(v, fmt="g"):
 def cells(table, record):
     """{column name: markdown} of one record (lib.study.datatable.Table.records) of ``table``."""
     return {c.name: cell(record[c.name], c.fmt) for c in table.columns}
+
+
+def claim_row(claim, measure, cells_, verdict, failed=()):
+    """A row of a claims table: the claim, what measures it, the measure per flow
+    (``cells_``), the verdict (lib.study.reports.verdict) and, when it holds only partly, the
+    flows where it fails (``failed``, names)."""
+    fails = f": fails for {', '.join(failed)}" if verdict == "partly" and failed else ""
+    return f"| {claim} | {measure} | {'; '.join(cells_) or '–'} | {verdict}{fails} |"
 
 
 def fill(text, name, body):

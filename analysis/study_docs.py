@@ -26,7 +26,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
 from analysis import friction_law, locality_tables, method_tables, paper_figures, replica_tables  # noqa: E402
-from analysis.markdown import cell, cells, fill, hand_numbers, pm  # noqa: E402,F401 (pm: the tests format with it)
+from analysis.markdown import cell, cells, claim_row, fill, hand_numbers, pm  # noqa: E402,F401 (pm: tests)
 
 from lib.physics import claims, params  # noqa: E402
 from lib.study import catalogue, consistent, cost, csvtable, datatable, frictionmethods, laws, reports  # noqa: E402
@@ -87,11 +87,6 @@ def mixtures_table(cat, fits):
     return "\n".join(lines)
 
 
-def _claim_row(claim, measure, cells_, verdict, failed=()):
-    fails = f": fails for {', '.join(failed)}" if verdict == "partly" and failed else ""
-    return f"| {claim} | {measure} | {'; '.join(cells_) or '–'} | {verdict}{fails} |"
-
-
 def claims_table(by_key, fits=None, all_runs=None):
     """Markdown of lib.study.reports.claims_of: the paper's claims (section 4), each with its
     measure per mixture and its verdict."""
@@ -100,7 +95,7 @@ def claims_table(by_key, fits=None, all_runs=None):
 
     def row(key, claim, measure, cell_of):
         c = got[key]
-        return _claim_row(claim, measure, [cell_of(k, v) for k, v in c.values.items()],
+        return claim_row(claim, measure, [cell_of(k, v) for k, v in c.values.items()],
                           c.verdict, [name(k) for k in c.failed])
 
     viii, trend = got["viii"], got["viii-trend"]
@@ -137,10 +132,10 @@ def claims_table(by_key, fits=None, all_runs=None):
                          f"({v[3]:+.1f}σ)")]
     plane = "plane b = c0 + c_Dr D_r + c_Sr S_r through the mixtures' b"
     n = trend.extra["laws"]
-    rows.append(_claim_row("(viii) b decreases for large D_r and S_r", plane,
+    rows.append(claim_row("(viii) b decreases for large D_r and S_r", plane,
                            [f"{n} mixture law(s): need 4 over two D_r and two S_r"], trend.verdict)
                 if trend.extra["c_Dr"] is None else
-                _claim_row("(viii) b decreases for large D_r and S_r", plane + " (weighted)",
+                claim_row("(viii) b decreases for large D_r and S_r", plane + " (weighted)",
                            [f"{n} mixtures: c_Dr = {cell(trend.extra['c_Dr'])}, c_Sr = "
                             f"{cell(trend.extra['c_Sr'])}"], trend.verdict))
     rows.append(row(

@@ -178,3 +178,23 @@ def test_the_kernel_width_spread_leaves_out_the_widths_that_reach_the_bed():
                      row("b", 0.5, 0.10, 0.01, 0), row("b", 4.0, 0.20, 0.01, 3)])
     got = consistent.spread(t)
     assert got["a"] == pytest.approx(3.0) and math.isnan(got["b"])
+
+
+@pytest.mark.parametrize("i_d,i,holds", [
+    (Measured(1.05, 0.02), Measured(1.6, 0.05), True),
+    (Measured(1.20, 0.02), Measured(1.6, 0.05), False),      # beyond 0.15 and 2 sigma
+    (Measured(1.20, 0.15), Measured(1.6, 0.05), True),       # within 2 sigma
+    (Measured(0.90, 0.02), Measured(1.05, 0.05), False)])    # I itself is closer to 1
+def test_claim_vii_collapses_where_I_D_is_near_the_mono_I_and_nearer_than_I(i_d, i, holds):
+    assert reports.collapses(i_d, i) == holds
+
+
+def test_the_points_of_the_law_across_heights_are_the_steady_runs_summaries(tmp_path):
+    run = _write(tmp_path / "r" / "h20.h5", H=20.0)
+    _write(tmp_path / "r" / "slow.h5", steady="not steady", t_steady=float("nan"))
+    runs = catalogue.read(str(tmp_path / "r")).runs()
+    (p,) = consistent.points(runs)
+    s = summary.of(run)
+    assert (p.key, p.H, p.theta, p.I_D, p.mu) == ((4.0, 0.5), 20.0, 17.0, s["I_D"], s["mu_star"])
+    assert not p.consistent                       # a Bagnold layer has no centres' weight
+    assert consistent.claims_of(runs) == [] and len(consistent.balances(runs)) == 0

@@ -1,6 +1,8 @@
-"""The weight balance of the consistent fields (lib.physics.cg) as data (lib.study.datatable):
-per result, how closely the load follows the weight of the centres, and how ⟨I_D⟩ and the
-balance move with the kernel width. analysis/locality_tables.py renders them.
+"""The consistent fields (lib.physics.cg) and the law across heights as data
+(lib.study.datatable): per result, how closely the load follows the weight of the centres, how
+⟨I_D⟩ and the balance move with the kernel width, the paper's claims (iii), (iv) and (vii)
+re-stated on these fields, and the points the law across heights is fitted to
+(lib.physics.locality). analysis/locality_tables.py renders them.
 
 Paper, eq. (3): in a steady uniform layer P(y) = g cos(theta) W(y), W the weight above y; with
 the consistent fields this holds bin by bin (lib.physics.rheology.momentum_balance). Stresses
@@ -13,11 +15,13 @@ import math
 
 import numpy as np
 
-from lib.physics import cg, params, rheology
+from lib.physics import cg, claims, locality, params, rheology
 from lib.run import summary
+from lib.study import reports
 from lib.study.datatable import Column as C, Measured, Table
 
-__all__ = ["WIDTHS", "consistent_runs", "balance", "balances", "widths", "spread"]
+__all__ = ["WIDTHS", "consistent_runs", "balance", "balances", "widths", "spread", "claims_of",
+           "points"]
 
 #: kernel widths (d_s) at which the fields are compared: half a small grain to half the largest
 WIDTHS = (0.5, 1.0, 2.0, 4.0)
@@ -106,3 +110,66 @@ def spread(table):
     return {flow: (max(m.value for m in v) - min(m.value for m in v))
             / float(np.median([m.err for m in v])) if len(v) >= 2 else math.nan
             for flow, v in by_flow.items()}
+
+
+def claims_of(runs, theta=params.THETA0, height=30.0):
+    """Claims (iii), (iv) and (vii) of the paper re-stated with the consistent fields, from the
+    consistent results of ``runs`` at ``theta`` (deg) and ``height`` (d_s), per mixture the one
+    averaged over the most samples: a list of lib.study.reports.Claim (verdicts by
+    lib.study.reports.verdict), empty without such a result.
+
+    (iii) (w, least, largest) solid fraction of the centres over the central part on a kernel
+    of half the largest grain (w = D_r / 2, at least 1 d_s), which averages out the
+    grain-scale layering of nu: holds within 0.05 of 0.8; (iv) (max |P/P_w - 1|,
+    sum tau / sum P, tan theta) (lib.physics.claims.weight_balance): holds within 1 % in
+    every central bin and with the stress ratio within 2 % of tan theta; (vii) (I_D / I_mono,
+    I / I_mono) at equal pressure with both flows on the consistent fields: holds where
+    lib.study.reports.collapses; its ``extra['mono']`` says whether the mono layer is there."""
+    at = {}
+    for r in (e.run for e in consistent_runs(runs)):
+        k = params.mixture_key(r.attrs["Dr"], r.attrs["Sr"])
+        if (float(r.attrs["theta"]) == theta and float(r.attrs["H"]) == height
+                and (k not in at or r.profiles.n_samples > at[k].profiles.n_samples)):
+            at[k] = r
+    if not at:
+        return []
+    dens = {}
+    for k, r in at.items():
+        w = max(1.0, k[0] / 2)
+        pr = cg.consistent(r.profiles, w)
+        rho = cg.fields({q: getattr(pr.cg, q) for q in cg.SUMS},
+                        cg.kernel_weights(pr.cg.edges, pr.y, w))["rho"]
+        _, _, c = rheology.central_part(pr)
+        dens[k] = (w, float(rho[c].min()), float(rho[c].max()))
+    wb = {k: claims.weight_balance(r.profiles, r.attrs["theta"]) for k, r in at.items()}
+    mono = at.get((1.0, 0.0))
+    col = {}
+    if mono is not None:
+        for k, r in at.items():
+            if k != (1.0, 0.0):
+                c = rheology.collapse(r.profiles, k[0], mono.profiles)
+                col[k] = (Measured(c.I_D_ratio, c.I_D_ratio_err), Measured(c.I_ratio, c.I_ratio_err))
+    claim = lambda name, values, holds, **extra: reports.Claim(  # noqa: E731
+        name, values, holds, reports.verdict(holds), extra)
+    return [claim("iii", dens, {k: abs(lo - 0.8) <= 0.05 and abs(hi - 0.8) <= 0.05
+                                for k, (_, lo, hi) in dens.items()}),
+            claim("iv", wb, {k: v[0] <= 0.01 and abs(v[1] / v[2] - 1) < 0.02
+                             for k, v in wb.items()}),
+            claim("vii", col, {k: reports.collapses(*v) for k, v in col.items()},
+                  mono=mono is not None)]
+
+
+def points(runs):
+    """lib.physics.locality.Point of every usable steady run of the catalogue entries ``runs``
+    (its flow summary, lib.run.summary.of; ``consistent`` when its profiles carry the
+    centres' weight): what the law across heights is fitted to."""
+    out = []
+    for e in runs:
+        if not e.steady:
+            continue
+        r, a, s = e.run, e.attrs, summary.of(e.run)
+        out.append(locality.Point(key=params.mixture_key(a["Dr"], a["Sr"]), H=float(a["H"]),
+                                  theta=float(a["theta"]), I_D=s["I_D"], I_D_err=s["I_D_err"],
+                                  mu=s["mu_star"], mu_err=s["mu_star_err"],
+                                  consistent=r.profiles.weight is not None))
+    return out

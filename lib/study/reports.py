@@ -22,7 +22,7 @@ from lib.study.datatable import Column as C, Measured, Table
 
 __all__ = ["THETA", "PAPER_DR", "PAPER_SR", "PAPER_L", "PAPER_TARGET_CORE_HOURS", "PAPER_PARTS",
            "HALVES", "POINT_QUANTITIES", "UNSTEADY_WINDOW", "start_of", "z_score", "measured",
-           "comparable", "mixtures", "two_starts", "Claim", "verdict", "claims_of", "halves",
+           "comparable", "mixtures", "two_starts", "Claim", "verdict", "collapses", "claims_of", "halves",
            "extensions", "relaxation", "unsteady", "cell", "costs"]
 
 THETA = params.THETA0        #: deg, the slope of the profiles and Figs. 2b, 3a
@@ -185,6 +185,14 @@ def verdict(holds):
             else "partly" if held else "not measured")
 
 
+def collapses(i_d_ratio, i_ratio):
+    """Claim (vii) holds on one mixture: I_D / I_mono (Measured) is within max(2 sigma, 0.15)
+    of 1 and closer to 1 than I / I_mono (Measured), both at equal pressure
+    (lib.physics.rheology.collapse)."""
+    d = abs(i_d_ratio.value - 1)
+    return d <= max(2 * i_d_ratio.err, 0.15) and d < abs(i_ratio.value - 1)
+
+
 def _claim(name, values, holds, **extra):
     return Claim(name, values, holds, verdict(holds), extra)
 
@@ -205,8 +213,7 @@ def claims_of(by_key, fits=None, all_runs=None):
     (vi) (basal over central shear rate, that over the mono layer's; lib.physics.claims.basal_shear):
     strong (more than twice the mono layer's) exactly where S_r >= 3/4 and D_r >= 4;
     (vii) (I_D / I_mono, I / I_mono, beta) at equal pressure (lib.physics.rheology.collapse,
-    ratio errors by lib.physics.errors.honest_ratio_error): holds if I_D / I_mono is within
-    max(2 sigma, 0.15) of 1 and closer to 1 than I / I_mono;
+    ratio errors by lib.physics.errors.honest_ratio_error): holds where :func:`collapses`;
     (viii) (phi, b, z_phi, z_b) of each law against the mono one (lib.physics.claims.law_difference):
     differs beyond 2 sigma; 'viii-trend' the plane of b through the mixtures
     (lib.physics.claims.b_trend): confirmed if both slopes are below -2 sigma;
@@ -246,9 +253,8 @@ def claims_of(by_key, fits=None, all_runs=None):
                       Measured(c.I_ratio, errors.honest_ratio_error(
                           c.I_ratio, c.I_ratio_err, "I", "I")),
                       Measured(c.beta, c.beta_err))
-    out.append(_claim("vii", col, {k: abs(d.value - 1) <= max(2 * d.err, 0.15)
-                                   and abs(d.value - 1) < abs(i.value - 1)
-                                   for k, (d, i, _) in col.items()}, mono=mono is not None))
+    out.append(_claim("vii", col, {k: collapses(d, i) for k, (d, i, _) in col.items()},
+                      mono=mono is not None))
     laws = _campaign_laws(fits)
     mono_law = laws.pop((1.0, 0.0), None)
     zs = ({k: claims.law_difference(f, mono_law) for k, f in sorted(laws.items())}
