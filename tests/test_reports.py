@@ -198,3 +198,27 @@ def test_the_points_of_the_law_across_heights_are_the_steady_runs_summaries(tmp_
     assert (p.key, p.H, p.theta, p.I_D, p.mu) == ((4.0, 0.5), 20.0, 17.0, s["I_D"], s["mu_star"])
     assert not p.consistent                       # a Bagnold layer has no centres' weight
     assert consistent.claims_of(runs) == [] and len(consistent.balances(runs)) == 0
+
+
+def test_the_replica_tables_of_two_seeds_of_a_scene(tmp_path):
+    from lib.physics import errors
+    from lib.study import replicareports
+    for seed in (1, 2):
+        _write(tmp_path / "r" / f"s{seed}.h5", seed=seed)
+    runs = catalogue.read(str(tmp_path / "r")).runs()
+    ((name, members),) = replicareports.scenes(runs)
+    assert name == "Dr 4 Sr 0.5 17°" and len(members) == 2
+    per_scene, pooled = replicareports.scatter(runs)
+    (i_d,) = [r for r in per_scene.records() if r["quantity"] == "I_D"]
+    x = [summary.flow_summary(m, honest=False)["I_D"] for m in members]
+    assert i_d["R"] == 2 and i_d["mean"] == pytest.approx(np.mean(x))
+    assert i_d["scatter"] == pytest.approx(np.std(x, ddof=1))
+    assert i_d["ratio_lo"] <= i_d["ratio_before"] <= i_d["ratio_hi"]
+    assert "I_D" in pooled.column("quantity")
+    model = replicareports.error_model(runs).records()
+    assert model and all(r["scenes"] == 1 and r["floor_in_force"] == errors.FLOOR.get(
+        r["quantity"], 0) for r in model)
+    assert replicareports.crossval(runs) is None                 # one scene only
+    per_replica, corr = replicareports.diagnostics(runs)
+    assert per_replica.column("seed") == [1, 2]
+    assert corr.column("R") == [2] and math.isnan(corr.column("r_vx_slip")[0])
