@@ -222,3 +222,23 @@ def test_the_replica_tables_of_two_seeds_of_a_scene(tmp_path):
     per_replica, corr = replicareports.diagnostics(runs)
     assert per_replica.column("seed") == [1, 2]
     assert corr.column("R") == [2] and math.isnan(corr.column("r_vx_slip")[0])
+
+
+def test_a_campaign_law_that_misses_the_b_target_and_the_jobs_left_to_meet_it():
+    from lib.study import lawreports
+    fits = [dict(kind="c", Dr=4.0, Sr=0.75, n=3, phi=0.27, phi_err=0.004, b=0.9, b_err=0.16,
+                 chi2=1.0, dof=1),
+            dict(kind="a", Dr=4.0, Sr=0.75, n=9, phi=0.27, phi_err=0.001, b=0.9, b_err=0.01,
+                 chi2=1.0, dof=7)]
+    pts = [((4.0, 0.75), "c", th, 0.04, 0.001, 0.3, 0.002) for th in (17.0, 19.0, 21.0)]
+    costs = {((4.0, 0.75), "c"): [(17.0, 600.0, 600.0), (19.0, 300.0, 300.0),
+                                  (21.0, 300.0, 300.0)]}
+    t = lawreports.campaign_laws(pts, fits, costs, {(4.0, 0.75): [600.0, 1200.0, 1800.0]})
+    (r,) = t.records()                                   # the campaign's method only
+    assert (r["mixture"], r["points"], r["slopes"]) == ("Dr 4 Sr 0.75", 3, (17.0, 19.0, 21.0))
+    assert r["phi_meets"] and not r["b_meets"] and r["chi2_dof"] == 1.0
+    assert (r["work_min"], r["jobs_left"], r["left_min"]) == (10.0, 3, 60.0)   # above 17°
+    assert t.summary == dict(missing=1, todo_jobs=3, todo_hours=1.0)
+    fits[0].update(b_err=0.05)
+    (r,) = lawreports.campaign_laws(pts, fits, costs).records()
+    assert r["b_meets"] and r["jobs_left"] is None
