@@ -5,7 +5,7 @@ import sys
 
 import pytest
 
-from analysis import markdown, method_tables, replica_tables, study_docs
+from analysis import markdown, method_tables, replica_tables, study_docs, study_tables
 from tests.conftest import ROOT
 
 
@@ -100,7 +100,7 @@ def test_a_continuation_takes_the_row_of_a_run_not_steady_and_a_longer_cell_is_c
     assert "| 3 | 0.25 | continued | steady | 300 / 700 |" in gen[(study_docs.STUDY, "mixtures")]
     first, = [ln for ln in gen[(study_docs.STUDY, "unsteady")].splitlines() if "Dr 3" in ln]
     then = summary.of(h5schema.read_run(tmp_path / "p" / "cont.h5"))   # what the row reports
-    assert first.endswith(f"| steady, 300 / 700, {study_docs.pm(then['I_D'], then['I_D_err'])} |")
+    assert first.endswith(f"| steady, 300 / 700, {markdown.pm(then['I_D'], then['I_D_err'])} |")
     cost = gen[(study_docs.STUDY, "cost")]
     assert "| profiles: each scene's campaign run | 2 | 0.25 |" in cost
     assert "| cell length: the mixtures with fewest large grains in L = 100 | 1 | 0.33 |" in cost
@@ -126,7 +126,7 @@ def test_a_continuation_takes_the_row_of_a_run_not_steady_and_a_longer_cell_is_c
     work = one * (2000 + 700 + 1500 + 1300) / 3600
     assert (f"(the parts *profiles* and *friction laws*: 4 results) cost 0.58 core-hours of "
             f"wall time, {work:.2f} core-hours of work") in cost
-    assert f"{work / study_docs.PAPER_TARGET_CORE_HOURS:.1f} times the budget of" in cost
+    assert f"{work / study_tables.PAPER_TARGET_CORE_HOURS:.1f} times the budget of" in cost
     # a run in the longer cell not steady by its cap is listed with the others, its L said
     write(tmp_path / "c2" / "slow.h5", L=100.0, steady="not steady", t_steady=float("nan"))
     gen = study_docs.blocks([str(tmp_path / "p")], cell=str(tmp_path / "c2"))
@@ -173,7 +173,7 @@ def test_claim_viii_from_the_campaign_method_laws():
                                       b_err=0.05)
     fits = [law(1.0, 0.0, 0.26, 1.1), law(2.0, 0.25, 0.261, 1.09), law(2.0, 0.75, 0.28, 0.9),
             law(8.0, 0.25, 0.29, 0.8), law(8.0, 0.75, 0.30, 0.5), dict(law(4.0, 0.5, 0.5, 9.0), kind="a")]
-    text = study_docs.claims_table({}, fits)
+    text = study_tables.claims_table({}, fits)
     viii = [ln for ln in text.splitlines() if ln.startswith("| (viii)")]
     assert "partly: fails for Dr 2 Sr 0.25" in viii[0]        # the only law like the mono one
     assert "Dr 4" not in viii[0]                              # not the campaign's method
