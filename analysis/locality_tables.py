@@ -165,20 +165,21 @@ def figure(pts, path):
     plt.close(fig)
 
 
-def claims_rows(runs, theta=params.THETA0, height=30.0):
+def claims_rows(runs, theta=params.THETA0):
     """Markdown of lib.study.consistent.claims_of: claims (iii), (iv) and (vii) of the paper
-    re-stated with the consistent fields, on the results of ``runs`` at ``theta`` (deg) and
-    ``height`` (d_s)."""
-    got = {c.name: c for c in consistent.claims_of(runs, theta, height)}
+    re-stated with the consistent fields, on the results of ``runs`` at ``theta`` (deg), one
+    cell per flow (mixture and height)."""
+    got = {c.name: c for c in consistent.claims_of(runs, theta)}
     if not got:
-        return "No result with the consistent fields at this slope and height yet."
-    name = lambda k: params.mixture_name(*k)  # noqa: E731
+        return "No result with the consistent fields at this slope yet."
+    name = lambda k: f"{params.mixture_name(*k[0])}, H {k[1]:g}"  # noqa: E731
 
     def row(key, claim, measure, cell_of):
         c = got[key]
         return claim_row(claim, measure, [cell_of(k, v) for k, v in c.values.items()],
                          c.verdict, [name(k) for k in c.failed])
 
+    mono = got["vii"].extra["mono"]
     lines = ["| claim | measure | per flow (consistent fields) | verdict |", "|---|---|---|---|",
              row("iii", "(iii) ν ≈ 0.8 across the layer", "solid fraction of the centres on a "
                  "kernel of half the largest grain: least and largest over the central part",
@@ -187,8 +188,9 @@ def claims_rows(runs, theta=params.THETA0, height=30.0):
                  "the central part, P_w the centres' weight on the same kernel; Στ/ΣP against tan θ",
                  lambda k, v: f"{name(k)}: {v[0]:.4f}; {v[1]:.4f} vs {v[2]:.4f}"),
              row("vii", "(vii) I_𝒟 collapses on the quasi-monodisperse I where I does not",
-                 "I_𝒟/I_mono and I/I_mono at equal pressure (central part), both consistent"
-                 if got["vii"].extra["mono"] else
+                 "I_𝒟/I_mono and I/I_mono at equal pressure (central part), against the "
+                 "quasi-monodisperse layer of the same height (H " + ", ".join(f"{h:g}" for h in mono)
+                 + "), both consistent" if mono else
                  "needs the quasi-monodisperse layer with the consistent fields at this slope",
                  lambda k, v: f"{name(k)}: {cell(v[0])}, {cell(v[1])}")]
     return "\n".join(lines)

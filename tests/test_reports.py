@@ -1,6 +1,7 @@
 """The study's tables as data (lib.study.datatable, lib.study.reports, lib.study.consistent), on
 small synthetic results: what each table holds, without its markdown."""
 import math
+import os
 
 import numpy as np
 import pytest
@@ -11,6 +12,7 @@ from lib.study import catalogue, consistent, csvtable, datatable, reports
 from lib.study.datatable import Column, Measured, Table
 from tests.test_analysis import bagnold_run
 from tests.test_results import _start
+from tests.conftest import ROOT
 
 
 def _write(path, theta=17.0, dr=4.0, sr=0.5, seed=1, **attrs):
@@ -242,3 +244,14 @@ def test_a_campaign_law_that_misses_the_b_target_and_the_jobs_left_to_meet_it():
     fits[0].update(b_err=0.05)
     (r,) = lawreports.campaign_laws(pts, fits, costs).records()
     assert r["b_meets"] and r["jobs_left"] is None
+
+
+def test_the_consistent_claims_are_per_flow_and_compare_with_the_mono_layer_of_the_same_height():
+    heights = os.path.join(ROOT, "campaigns", "results", "heights")
+    got = {c.name: c for c in consistent.claims_of(catalogue.read(heights).runs())}
+    mono = consistent.MONO
+    assert ((8.0, 0.75), 30.0) in got["iv"].values and (mono, 20.0) in got["iv"].values
+    assert got["vii"].extra["mono"] and set(got["vii"].extra["mono"]) <= {10.0, 20.0, 30.0, 50.0}
+    for key, H in got["vii"].values:
+        assert key != mono and H in got["vii"].extra["mono"]    # the mono layer of its height
+    assert {H for _, H in got["iv"].values} >= {20.0, 30.0, 50.0}

@@ -27,6 +27,10 @@ __all__ = ["WIDTHS", "consistent_runs", "balance", "balances", "widths", "spread
 WIDTHS = (0.5, 1.0, 2.0, 4.0)
 
 
+#: the quasi-monodisperse layer's mixture key (lib.physics.params.mixture_key)
+MONO = params.mixture_key(1, 0)
+
+
 def consistent_runs(runs, steady=True):
     """The catalogue entries of ``runs`` whose profiles carry the coarse-graining sums: the
     usable steady ones, or with ``steady`` False every complete one (the balance holds in a
@@ -112,43 +116,46 @@ def spread(table):
             for flow, v in by_flow.items()}
 
 
-def claims_of(runs, theta=params.THETA0, height=30.0):
+def claims_of(runs, theta=params.THETA0):
     """Claims (iii), (iv) and (vii) of the paper re-stated with the consistent fields, from the
-    consistent results of ``runs`` at ``theta`` (deg) and ``height`` (d_s), per mixture the one
-    averaged over the most samples: a list of lib.study.reports.Claim (verdicts by
-    lib.study.reports.verdict), empty without such a result.
+    consistent results of ``runs`` at ``theta`` (deg), per mixture and height H (d_s) the one
+    averaged over the most samples: a list of lib.study.reports.Claim whose values and
+    verdicts (lib.study.reports.verdict) are keyed by flow ((Dr, Sr), H), empty without such
+    a result.
 
     (iii) (w, least, largest) solid fraction of the centres over the central part on a kernel
     of half the largest grain (w = D_r / 2, at least 1 d_s), which averages out the
     grain-scale layering of nu: holds within 0.05 of 0.8; (iv) (max |P/P_w - 1|,
     sum tau / sum P, tan theta) (lib.physics.claims.weight_balance): holds within 1 % in
     every central bin and with the stress ratio within 2 % of tan theta; (vii) (I_D / I_mono,
-    I / I_mono) at equal pressure with both flows on the consistent fields: holds where
-    lib.study.reports.collapses; its ``extra['mono']`` says whether the mono layer is there."""
+    I / I_mono) at equal pressure, against the quasi-monodisperse layer of the same height,
+    both on the consistent fields: holds where lib.study.reports.collapses; its
+    ``extra['mono']`` lists the heights that have the mono layer."""
     at = {}
     for r in (e.run for e in consistent_runs(runs)):
-        k = params.mixture_key(r.attrs["Dr"], r.attrs["Sr"])
-        if (float(r.attrs["theta"]) == theta and float(r.attrs["H"]) == height
+        k = (params.mixture_key(r.attrs["Dr"], r.attrs["Sr"]), float(r.attrs["H"]))
+        if (float(r.attrs["theta"]) == theta
                 and (k not in at or r.profiles.n_samples > at[k].profiles.n_samples)):
             at[k] = r
     if not at:
         return []
+    at = dict(sorted(at.items(), key=lambda kv: (kv[0][1], kv[0][0])))    # by height
     dens = {}
     for k, r in at.items():
-        w = max(1.0, k[0] / 2)
+        w = max(1.0, k[0][0] / 2)
         pr = cg.consistent(r.profiles, w)
         rho = cg.fields({q: getattr(pr.cg, q) for q in cg.SUMS},
                         cg.kernel_weights(pr.cg.edges, pr.y, w))["rho"]
         _, _, c = rheology.central_part(pr)
         dens[k] = (w, float(rho[c].min()), float(rho[c].max()))
     wb = {k: claims.weight_balance(r.profiles, r.attrs["theta"]) for k, r in at.items()}
-    mono = at.get((1.0, 0.0))
+    mono = {H: r for (key, H), r in at.items() if key == MONO}
     col = {}
-    if mono is not None:
-        for k, r in at.items():
-            if k != (1.0, 0.0):
-                c = rheology.collapse(r.profiles, k[0], mono.profiles)
-                col[k] = (Measured(c.I_D_ratio, c.I_D_ratio_err), Measured(c.I_ratio, c.I_ratio_err))
+    for (key, H), r in at.items():
+        if key != MONO and H in mono:
+            c = rheology.collapse(r.profiles, key[0], mono[H].profiles)
+            col[key, H] = (Measured(c.I_D_ratio, c.I_D_ratio_err),
+                           Measured(c.I_ratio, c.I_ratio_err))
     claim = lambda name, values, holds, **extra: reports.Claim(  # noqa: E731
         name, values, holds, reports.verdict(holds), extra)
     return [claim("iii", dens, {k: abs(lo - 0.8) <= 0.05 and abs(hi - 0.8) <= 0.05
@@ -156,7 +163,7 @@ def claims_of(runs, theta=params.THETA0, height=30.0):
             claim("iv", wb, {k: v[0] <= 0.01 and abs(v[1] / v[2] - 1) < 0.02
                              for k, v in wb.items()}),
             claim("vii", col, {k: reports.collapses(*v) for k, v in col.items()},
-                  mono=mono is not None)]
+                  mono=sorted(mono))]
 
 
 def points(runs):
