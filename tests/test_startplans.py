@@ -77,3 +77,21 @@ def test_no_comparison_without_steady_points_in_both_plans():
                                     for e in ind])
     assert startplans.compare(paper, unsteady, (4, 0.5), points_of=_points()) is None
     assert startplans.compare(paper, catalogue.Catalogue([]), (4, 0.5), points_of=_points()) is None
+
+
+def test_the_work_factor_is_the_median_ratio_of_a_point_from_the_deposit_to_the_chain():
+    paper, ind = _catalogues()
+    c = startplans.compare(paper, ind, (4, 0.5), points_of=_points())
+    assert startplans.work_factor([c]) == pytest.approx((800 / 500 + 850 / 700) / 2)
+    assert startplans.work_factor([]) != startplans.work_factor([])          # NaN
+
+
+def test_the_study_estimate_with_independent_starts_drops_the_wait_for_the_row():
+    from lib.campaigns import estimate
+    paper, _ = _catalogues()
+    chain = estimate.study_estimate(paper, 64, "work")
+    ind = estimate.study_estimate(paper, 64, "work", from_deposit=1.5)
+    assert chain["critical"] == pytest.approx(900.0 + 700.0 + estimate.ROUND_S + 600.0)
+    # the run below still waits for the row and a planning job after the laws (1.5 x 700)
+    assert ind["critical"] == pytest.approx(1.5 * 700.0 + estimate.ROUND_S + 600.0)
+    assert ind["core_h"] == pytest.approx(chain["core_h"] + 0.5 * (500 + 700) / 3600)

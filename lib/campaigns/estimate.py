@@ -212,9 +212,15 @@ ROUND_S = 30.0
 PLAN_ROLES = ("profile", "replica", "continued", "law", "law-continued", "below", "extension")
 
 
-def study_graph(entries, measure="wall", rate=None):
+def study_graph(entries, measure="wall", rate=None, from_deposit=None):
     """({job: s}, {job: [jobs it waits for]}) of the plan that is run, from catalogue
     ``entries`` (lib.study.catalogue) of the roles PLAN_ROLES.
+
+    ``from_deposit``: None for the chain as it is run; a factor f for the plan with
+    independent starts (lib.study.startplans): each law run of a mixture's first round (role
+    'law', started from its profile row) starts from the deposit instead, at once, and costs
+    f times what it cost after the profile row (the measured ratio,
+    lib.study.startplans.work_factor).
 
     ``measure``: 'wall' each result's measured wall time (its ``wall_time`` attribute, s);
     'work' its work by the cost model at the time it reached (Entry.work, the calibrated rate
@@ -229,6 +235,7 @@ def study_graph(entries, measure="wall", rate=None):
         raise ValueError(f"measure must be wall, work or cap, got {measure!r}")
     plan = [e for e in entries if e.kind == "run" and e.role in PLAN_ROLES]
     names = {e.name + ".h5": e.name for e in plan}
+    rows = {e.name + ".h5" for e in plan if e.role in ("profile", "continued")}
     costs, after = {}, {}
     for e in plan:
         if measure == "wall":
@@ -241,6 +248,9 @@ def study_graph(entries, measure="wall", rate=None):
             c = cost.job_cost(p, rate or cost.calibrated_rate())[2]
         costs[e.name] = c if math.isfinite(c) else 0.0
         after[e.name] = [names[e.start]] if e.start in names else []
+        if from_deposit is not None and e.role == "law" and e.start in rows:
+            costs[e.name] *= from_deposit
+            after[e.name] = []
     by_mix = {}
     for e in plan:
         by_mix.setdefault(e.mixture, []).append(e)
@@ -270,11 +280,12 @@ def study_graph(entries, measure="wall", rate=None):
     return costs, after
 
 
-def study_estimate(entries, cores, measure="wall", rate=None):
-    """{'wall', 'critical', 'core_h', 'chain', 'jobs'} of the plan (:func:`study_graph`) on
-    ``cores`` cores: wall time and critical path (s), core-hours (the planning jobs left out),
-    the critical chain [(job, s)] first to last, the number of runs."""
-    costs, after = study_graph(entries, measure, rate)
+def study_estimate(entries, cores, measure="wall", rate=None, from_deposit=None):
+    """{'wall', 'critical', 'core_h', 'chain', 'jobs'} of the plan (:func:`study_graph`, with
+    independent starts if ``from_deposit``) on ``cores`` cores: wall time and critical path
+    (s), core-hours (the planning jobs left out), the critical chain [(job, s)] first to
+    last, the number of runs."""
+    costs, after = study_graph(entries, measure, rate, from_deposit)
     wall, critical = wall_time(costs, after, cores)
     chain = critical_chain(costs, after)
     runs = {k: c for k, c in costs.items() if not k.startswith("plan: ")}
@@ -282,12 +293,15 @@ def study_estimate(entries, cores, measure="wall", rate=None):
             "chain": [(j, costs[j]) for j in chain], "jobs": len(runs)}
 
 
-def study_lines(folder, cores=(16, 64, 256), rate=None):
+def study_lines(folder, cores=(16, 64, 256), rate=None, cat=None, from_deposit=None):
     """The lines campaigns/estimate --study prints: for the committed results of ``folder``
-    (the paper's by default), the plan that is run by the cost model at the caps and at the
-    time each run reached, and the replay of the measured wall times, on each of ``cores``;
-    the critical chain (t0 and minutes of each run); the verdict against the target."""
-    cat = catalogue.read(folder)
+    (the paper's by default; or its catalogue ``cat``, read already), the plan that is run by
+    the cost model at the caps and at the time each run reached, and the replay of the
+    measured wall times, on each of ``cores``; the critical chain (t0 and minutes of each
+    run); the verdict against the target; with ``from_deposit`` (the measured work factor of
+    a law point started from the deposit, lib.study.startplans.work_factor) the same plan
+    with independent starts, by the cost model at the time each run reached."""
+    cat = catalogue.read(folder) if cat is None else cat
     by = {e.name: e for e in cat}
     out = []
     labels = {"cap": "cost model at the caps (before a run stops)",
@@ -319,4 +333,13 @@ def study_lines(folder, cores=(16, 64, 256), rate=None):
                f"the critical chain, {t0:.0f} t0 of simulated time in a row "
                f"({r['critical'] / 60:.0f} min at the calibrated rate), which no number of "
                f"cores shortens")
+    if from_deposit is not None:
+        ind = study_estimate(cat, TARGET_CORES, "work", rate, from_deposit)
+        steps = [f"{by[j].role} {params.mixture_name(*by[j].mixture)} {by[j].theta:g} deg, "
+                 f"{c / 60:.0f} min" if j in by else j for j, c in ind["chain"]]
+        out.append(f"independent starts (first-round law points from the deposit, "
+                   f"{from_deposit:.2f}x their work after the profile row): on {TARGET_CORES} "
+                   f"cores {ind['wall'] / 3600:.2f} h wall, critical path "
+                   f"{ind['critical'] / 3600:.2f} h ({r['critical'] / ind['critical']:.2f}x "
+                   f"shorter), {ind['core_h']:.1f} core-h; critical chain: " + " -> ".join(steps))
     return out

@@ -22,10 +22,12 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import numpy as np
+
 from lib.physics import params
 from lib.study import frictionmethods, laws
 
-__all__ = ["Plan", "Comparison", "first_round", "independent_points", "compare"]
+__all__ = ["Plan", "Comparison", "first_round", "independent_points", "compare", "work_factor"]
 
 #: the role of a law point (lib.physics.params.ROLES), whatever its start
 LAW_ROLE = "law"
@@ -35,14 +37,17 @@ LAW_ROLE = "law"
 class Plan:
     """One plan's law and critical path. ``fit``: the lib.study.laws.fit_groups row (phi,
     phi_err, b, b_err, chi2, dof, n), None if unfittable; ``names``: the results its points
-    come from, the profile row first; ``path_t0``: t0 simulated on the critical path;
-    ``path_work``: core-s on it; ``work``: core-s of all its runs."""
+    come from, the profile row first, ``thetas`` (deg) and ``works`` (core-s) theirs in the
+    same order; ``path_t0``: t0 simulated on the critical path; ``path_work``: core-s on it;
+    ``work``: core-s of all its runs."""
 
     fit: dict | None
     names: tuple
     path_t0: float
     path_work: float
     work: float
+    thetas: tuple = ()
+    works: tuple = ()
 
 
 @dataclasses.dataclass(frozen=True)
@@ -94,8 +99,10 @@ def _plan(row, points_of, runs, after_row):
         path_t0, path_w = row.t_reached + slowest_t, row.work + slowest_w
     else:
         path_t0, path_w = max(row.t_reached, slowest_t), max(row.work, slowest_w)
-    return Plan(fit=fits[0] if fits else None, names=tuple(e.name for e in [row, *runs]),
-                path_t0=path_t0, path_work=path_w, work=sum(e.work for e in [row, *runs]))
+    every = [row, *runs]
+    return Plan(fit=fits[0] if fits else None, names=tuple(e.name for e in every),
+                path_t0=path_t0, path_work=path_w, work=sum(e.work for e in every),
+                thetas=tuple(e.theta for e in every), works=tuple(e.work for e in every))
 
 
 def compare(paper, independent, mixture, points_of=None):
@@ -121,3 +128,17 @@ def compare(paper, independent, mixture, points_of=None):
                  for q in ("phi", "b"))
     return Comparison(mixture=key, chain=chain, independent=ind, z_phi=z["phi"], z_b=z["b"],
                       within_targets=within)
+
+
+def work_factor(comparisons):
+    """The median, over the law points of ``comparisons`` (:class:`Comparison`) measured both
+    ways at the same slope, of a point's work started from the deposit over its work after
+    the profile row: what a law point costs more (or less) with independent starts
+    (lib.campaigns.estimate.study_graph's ``from_deposit``). NaN without such a pair."""
+    ratios = []
+    for c in comparisons:
+        chain = dict(zip(c.chain.thetas[1:], c.chain.works[1:]))
+        for th, w in zip(c.independent.thetas[1:], c.independent.works[1:]):
+            if th in chain and chain[th] > 0:
+                ratios.append(w / chain[th])
+    return float(np.median(ratios)) if ratios else math.nan
