@@ -26,7 +26,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
 from analysis import (friction_law, locality_tables, method_tables, paper_figures,  # noqa: E402
-                      replica_tables, study_tables)
+                      plan_tables, replica_tables, study_tables)
 from analysis.markdown import fill, hand_numbers  # noqa: E402
 
 from lib.study import catalogue, consistent, cost, csvtable, datatable, laws, reports  # noqa: E402
@@ -42,6 +42,8 @@ DEFAULT_RESULTS = [os.path.join(ROOT, "campaigns", "results", "paper")]
 CELL_RESULTS = os.path.join(ROOT, "campaigns", "results", "cell")
 #: the law across heights, with the consistent fields (campaigns/heights.table)
 HEIGHTS_RESULTS = os.path.join(ROOT, "campaigns", "results", "heights")
+#: law points started from the deposit (campaigns/independent.table): the plan with independent starts
+INDEPENDENT_RESULTS = os.path.join(ROOT, "campaigns", "results", "independent")
 THETA = reports.THETA        #: deg, the slope of the profiles and Figs. 2b, 3a
 def load(dirs):
     """The chute runs' entries (lib.study.catalogue.Entry) of the results folders ``dirs``, in
@@ -97,10 +99,11 @@ def _sizes(cat, folder):
     return {os.path.relpath(e.path, folder): os.path.getsize(e.path) for e in cat}
 
 
-def blocks(dirs, cell=CELL_RESULTS, heights=HEIGHTS_RESULTS, figure_data=None, csv_tables=None):
+def blocks(dirs, cell=CELL_RESULTS, heights=HEIGHTS_RESULTS, figure_data=None, csv_tables=None,
+           independent=INDEPENDENT_RESULTS):
     """{(file, block name): markdown} of every generated block, from the results folders
-    ``dirs``, the folder of runs in a longer cell ``cell`` and that of the law across heights
-    ``heights`` (if they exist), each folder read once into the study's catalogue
+    ``dirs``, the folder of runs in a longer cell ``cell``, that of the law across heights
+    ``heights`` and that of the law points from the deposit ``independent`` (if they exist), each folder read once into the study's catalogue
     (lib.study.catalogue) that every table takes. ``figure_data``, a dict if given, gets what
     the figures made beside the blocks need: the catalogue of ``dirs`` ('catalogue') and the
     points of the law across heights ('locality'). ``csv_tables``, a dict if given, gets
@@ -109,6 +112,9 @@ def blocks(dirs, cell=CELL_RESULTS, heights=HEIGHTS_RESULTS, figure_data=None, c
     cat = catalogue.Catalogue([e for c in cats for e in c])
     cell_cat = catalogue.read(cell) if os.path.isdir(cell) else catalogue.Catalogue([])
     height_cat = catalogue.read(heights) if os.path.isdir(heights) else catalogue.Catalogue([])
+    ind_cat = (catalogue.read(independent) if os.path.isdir(independent)
+               else catalogue.Catalogue([]))
+    starts = plan_tables.comparisons(cats[0], ind_cat)
     runs, cell_runs, height_runs = cat.runs(), cell_cat.runs(), height_cat.runs()
     height_keys = {e.mixture for e in height_runs}
     height_pts = locality_tables.points(height_runs + [e for e in runs
@@ -151,6 +157,8 @@ def blocks(dirs, cell=CELL_RESULTS, heights=HEIGHTS_RESULTS, figure_data=None, c
         (STUDY, "locality"): locality_tables.locality_table(height_pts),
         (STUDY, "consistent-claims"): locality_tables.claims_rows(height_runs, THETA),
         (CLUSTER, "paper-estimate"): estimate_block(),
+        (CLUSTER, "study-estimate"): plan_tables.study_estimate_block(cats[0], starts, dirs[0]),
+        (CLUSTER, "independent-starts"): plan_tables.starts_table(starts),
         (BENCHMARK, "replicas"): replica_tables.replica_table(runs),
         (BENCHMARK, "replica-diagnostics"): replica_tables.replica_diagnostics(runs),
         (BENCHMARK, "error-model"): replica_tables.error_model_table(runs),
