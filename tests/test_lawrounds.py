@@ -185,3 +185,23 @@ def test_only_committed_results_are_refused_each_in_its_own_line():
         "r/c.h5 is a committed result (complete but with other parameters); it is not moved: "
         "`git rm r/c.h5` (or move it) to run it again"]
     assert driver.committed_refusals(problems, tracked=lambda paths: set()) == []
+
+
+def test_a_deadline_is_announced_unless_a_driver_handed_it_on(capsys):
+    now = 1.0e9
+    assert driver.deadline(None, now) is None
+    assert driver.deadline("+30", now) == now + 1800.0
+    assert capsys.readouterr().out.startswith("sitting until ")
+    assert driver.deadline(f"@{now + 60:.0f}", now) == now + 60.0
+    assert driver.deadline("+30", now, announce=False) == now + 1800.0
+    assert capsys.readouterr().out == ""
+    with pytest.raises(ValueError, match=r"^--until='soon': give a local time HH:MM"):
+        driver.deadline("soon", now)
+
+
+def test_a_job_left_for_the_next_sitting_is_named_with_its_cost():
+    from lib.campaigns import sitting
+    assert sitting.left_line("a.h5", 1530.0) == (
+        "left for the next sitting: a.h5 (up to 26 core-min, does not end by the deadline)")
+    assert sitting.left_line("a.h5", 60.0, "18:10").endswith("(up to 1 core-min, does not end "
+                                                             "by 18:10)")

@@ -16,9 +16,10 @@ import sys
 import threading
 import time
 
+from lib.campaigns import sitting
 from lib.study import results
 
-__all__ = ["ROOT", "DONE", "FAILED", "REFUSED", "INTERRUPTED", "refuse", "until_args",
+__all__ = ["ROOT", "DONE", "FAILED", "REFUSED", "INTERRUPTED", "refuse", "deadline", "until_args",
            "script", "Site", "committed_refusals", "sigterm_as_interrupt", "stop",
            "stop_group", "watch_stderr", "keep_log"]
 
@@ -34,6 +35,19 @@ def refuse(tool, reason):
     """Print the one-line refusal '<tool>: refused: <reason>' on stderr; :data:`REFUSED`."""
     print(f"{tool}: refused: {reason}", file=sys.stderr)
     return REFUSED
+
+
+def deadline(until, now, announce=True):
+    """The sitting's deadline (epoch s) of the option ``until`` (HH:MM, +MINUTES or a driver's
+    @EPOCH, lib.campaigns.sitting.parse_until: ValueError in one line), None without one;
+    ``announce`` prints 'sitting until today 18:10 (in 0 h 21 min)', except for a deadline
+    handed on by a driver (@EPOCH): that driver has said it."""
+    if until is None:
+        return None
+    at = sitting.parse_until(until, now)
+    if announce and not str(until).startswith("@"):
+        print(f"sitting until {sitting.describe(at, now)}", flush=True)
+    return at
 
 
 def until_args(deadline, rate):

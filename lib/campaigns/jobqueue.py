@@ -61,8 +61,7 @@ class Queue:
                 cost = self.cost(job)
                 if not sitting.fit_in_sitting([cost], 1, self.deadline - self.clock())[0]:
                     self.later.append(job)
-                    self.say(f"left for the next sitting: {job.out} (up to {cost / 60:.0f} "
-                             f"core-min, does not end by {self.until})")
+                    self.say(sitting.left_line(job.out, cost, self.until))
                     continue
             self.say(f"start {job.method} {job.out}")
             self.running.append((self.launch(job), job))

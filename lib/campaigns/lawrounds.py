@@ -22,7 +22,7 @@ import sys
 import tempfile
 import time
 
-from lib.campaigns import batch, driver, jobqueue, sitting, slurm
+from lib.campaigns import batch, driver, jobqueue, slurm
 from lib.physics import params
 from lib.run import h5schema
 from lib.study import catalogue, cost, frictionmethods, laws
@@ -412,7 +412,7 @@ def drive(*, sources=(), table=None, directory=None, methods=frictionmethods.CAM
     try:
         stop = parse_law_settings(law_settings)
         check_options(methods, slurm, to_targets)
-        deadline = sitting.parse_until(until, time.time()) if until is not None else None
+        deadline = driver.deadline(until, time.time(), announce=False)
         if slurm and table and directory and not dry_run:
             os.makedirs(directory, exist_ok=True)   # from an empty folder: the table's rows first
         directory = results_folder(directory, sources)

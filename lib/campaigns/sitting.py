@@ -14,7 +14,8 @@ from __future__ import annotations
 import datetime as _dt
 import heapq
 
-__all__ = ["parse_until", "fit_in_sitting", "left_fraction", "describe", "RECENT_PAST_H"]
+__all__ = ["parse_until", "fit_in_sitting", "left_fraction", "describe", "left_line",
+           "RECENT_PAST_H"]
 
 #: hours: an HH:MM that passed less than this long ago is refused (a sitting of hours, not of
 #: a day: it is a mistake), one that passed longer ago is tomorrow's (a night's sitting)
@@ -60,6 +61,12 @@ def describe(deadline, now):
     if left <= 0:
         return f"{which} {at:%H:%M} (passed)"
     return f"{which} {at:%H:%M} (in {int(left // 3600)} h {int(left % 3600 // 60)} min)"
+
+
+def left_line(name, cost, by="the deadline"):
+    """What a driver says of the job ``name`` it does not start: its ``cost`` (core-seconds,
+    in core-minutes) does not end ``by`` the deadline (its time, HH:MM, or 'the deadline')."""
+    return f"left for the next sitting: {name} (up to {cost / 60:.0f} core-min, does not end by {by})"
 
 
 def left_fraction(t_done, t_end):

@@ -16,7 +16,7 @@ import subprocess
 import sys
 import time
 
-from lib.campaigns import driver, sitting
+from lib.campaigns import driver
 from lib.run import inputs
 from lib.study import cost, results
 
@@ -153,13 +153,10 @@ def drive(table=PAPER_TABLE, directory="campaigns/results/paper", *, commit=Fals
     os.chdir(driver.ROOT)
     if not os.path.isfile(table):
         return driver.refuse(TOOL, f"TABLE={table!r} is not a file")
-    deadline = None
-    if until is not None:
-        try:
-            deadline = sitting.parse_until(until, time.time())
-        except ValueError as err:
-            return driver.refuse(TOOL, err)
-        print(f"sitting until {sitting.describe(deadline, time.time())}", flush=True)
+    try:
+        deadline = driver.deadline(until, time.time())
+    except ValueError as err:
+        return driver.refuse(TOOL, err)
     dirs = folders(table, directory)
     problems = damaged_committed(dirs)
     for line in problems:

@@ -149,8 +149,8 @@ def in_sitting(pending, cores, seconds_left, cost_left=batch.cost_left, rate=cos
     table order (lib.campaigns.sitting.fit_in_sitting)."""
     costs = [cost_left(p, path, rate) for _, path, _, p in pending]
     take = sitting.fit_in_sitting(costs, cores, seconds_left)
-    lines = [f"  left for the next sitting: {job[0]} (up to {left / 60:.0f} core-min, does not "
-             f"end by the deadline)" for job, left, ok in zip(pending, costs, take) if not ok]
+    lines = ["  " + sitting.left_line(job[0], left) for job, left, ok in zip(pending, costs, take)
+             if not ok]
     return [job for job, ok in zip(pending, take) if ok], lines
 
 
@@ -377,16 +377,12 @@ def drive(table, out, *, cores=2, until=None, rate=cost.RATE, dry_run=False, slu
 
 
 def _drive(table, out, cores, until, rate, dry_run, slurm_req):
-    deadline = None
-    if until is not None:
-        if slurm_req is not None:
-            return driver.refuse(TOOL, "--until is for this machine; on SLURM give --time")
-        try:
-            deadline = sitting.parse_until(until, time.time())
-        except ValueError as err:
-            return driver.refuse(TOOL, err)
-        if not until.startswith("@"):           # a driver's hand-over is said by the driver
-            print(f"sitting until {sitting.describe(deadline, time.time())}", flush=True)
+    if until is not None and slurm_req is not None:
+        return driver.refuse(TOOL, "--until is for this machine; on SLURM give --time")
+    try:
+        deadline = driver.deadline(until, time.time())
+    except ValueError as err:
+        return driver.refuse(TOOL, err)
     out = os.path.abspath(out)
     try:
         check_out(out, local=slurm_req is None)
