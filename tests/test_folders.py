@@ -29,7 +29,8 @@ def test_a_folder_s_rows_from_its_files_and_a_failed_row_fails_the_status(tmp_pa
 
 def test_status_refuses_a_missing_folder_or_a_bad_table_in_one_line(tmp_path, capsys):
     assert folders.print_status(str(tmp_path / "none")) == 2
-    assert capsys.readouterr().err == f"campaigns/status: DIR {str(tmp_path / 'none')!r} is not a directory\n"
+    assert capsys.readouterr().err == \
+        f"campaigns/status: DIR {str(tmp_path / 'none')!r} is not a directory\n"
     (tmp_path / "t.table").write_text("theta\n95\n")
     assert folders.print_status(str(tmp_path), str(tmp_path / "t.table")) == 2
     err = capsys.readouterr().err

@@ -43,4 +43,5 @@ def test_an_unreadable_file_is_named_once_and_left_alone(tmp_path, capsys):
 
 def test_a_source_that_is_no_folder_is_refused(tmp_path, capsys):
     assert keeping.drive(str(tmp_path / "none")) == 2
-    assert capsys.readouterr().err == f"campaigns/keep: SRC={str(tmp_path / 'none')!r} is not a directory\n"
+    assert capsys.readouterr().err == \
+        f"campaigns/keep: SRC={str(tmp_path / 'none')!r} is not a directory\n"

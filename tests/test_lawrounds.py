@@ -205,3 +205,23 @@ def test_a_job_left_for_the_next_sitting_is_named_with_its_cost():
         "left for the next sitting: a.h5 (up to 26 core-min, does not end by the deadline)")
     assert sitting.left_line("a.h5", 60.0, "18:10").endswith("(up to 1 core-min, does not end "
                                                              "by 18:10)")
+
+
+def test_the_last_job_goes_once_after_the_newest_result(tmp_path):
+    out = str(tmp_path)
+    none = {"submissions": [{"final": None}]}
+    assert lawrounds.last_job(none, {}, out) == ("submit", None)
+    record = {"submissions": [{"final": "70"}, {"final": "77"}]}
+    assert lawrounds.last_job(record, {"77": ("PENDING", "Dependency")}, out) == ("queued", "77")
+    assert lawrounds.last_job(record, {}, out) == ("submit", None)     # it never ran
+    write(tmp_path / START)
+    tasks = tmp_path / "slurm" / "tasks"
+    tasks.mkdir(parents=True)
+    (tasks / "final.exit").write_text("exit=0 job=77\n")
+    os.utime(tmp_path / START, (1e9, 1e9))
+    assert lawrounds.last_job(record, {}, out) == ("done", "77")
+    (tasks / "final.exit").write_text("exit=1 job=77\n")
+    assert lawrounds.last_job(record, {}, out) == ("submit", None)     # it failed: again
+    (tasks / "final.exit").write_text("exit=0 job=77\n")
+    os.utime(tasks / "final.exit", (1e9 - 10, 1e9 - 10))
+    assert lawrounds.last_job(record, {}, out) == ("submit", None)     # a result came after it

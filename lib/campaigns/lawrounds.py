@@ -30,8 +30,9 @@ from lib.study.results import complete, failed_before, finished, outcome, ran_to
 
 __all__ = ["TOOL", "MAX_SUBMISSIONS", "parse_law_settings", "check_options", "results_folder",
            "why_not", "sources_of", "plan_all", "target_jobs", "job_seconds", "pending",
-           "plan_lines", "command", "run_queue", "table_starts", "submittable", "law_groups",
-           "planning_command", "slurm_round", "drive"]
+           "plan_lines", "command", "Processes", "say", "run_queue", "table_starts",
+           "submittable", "law_groups", "planning_command", "submit_rows", "last_job",
+           "slurm_round", "drive"]
 
 TOOL = "campaigns/friction"
 
@@ -177,42 +178,58 @@ def command(job, directory, tmp, deadline=None, rate=cost.RATE):
                          "--theta", repr(theta), "--jobs", "1")
 
 
-def run_queue(todo, kept_failed, replan, directory, slots, deadline=None, rate=cost.RATE):
-    """Run the jobs ``todo`` on ``slots`` cores (lib.campaigns.jobqueue.Queue), each in its own
-    process, its log in a temporary folder (printed if it fails), ``replan(started)`` after
-    each; within a sitting up to ``deadline`` (epoch s, or None). Exit status: 0, 1 if a job
-    failed in this call, 4 if interrupted (Ctrl-C or SIGTERM: the running jobs are stopped,
-    chute runs checkpoint)."""
-    until = time.strftime("%H:%M", time.localtime(deadline)) if deadline is not None else ""
+class Processes:
+    """How the local jobs of a call run: each in a process of its own (:func:`command`), its
+    output to a log in the folder ``tmp``, printed if the job fails; a ramp in its own process
+    group, stopped whole (deadline, SIGTERM), a chute run stopped by SIGTERM to campaigns/run,
+    which stops its jobs with a checkpoint. The launch, stop and on_end of
+    lib.campaigns.jobqueue.Queue."""
 
-    def log_of(job):
-        return os.path.join(tmp, os.path.basename(job.out) + ".log")
+    def __init__(self, directory, tmp, deadline=None, rate=cost.RATE):
+        self.directory, self.tmp, self.deadline, self.rate = directory, tmp, deadline, rate
 
-    def launch(job):
-        log = open(log_of(job), "w")
-        try:    # a ramp gets its own process group, to be stopped whole (deadline, SIGTERM)
-            return subprocess.Popen(command(job, directory, tmp, deadline, rate), stdout=log,
-                                    stderr=subprocess.STDOUT, start_new_session=job.kind != "run")
+    def log_of(self, job):
+        return os.path.join(self.tmp, os.path.basename(job.out) + ".log")
+
+    def launch(self, job):
+        log = open(self.log_of(job), "w")
+        try:
+            return subprocess.Popen(command(job, self.directory, self.tmp, self.deadline,
+                                            self.rate), stdout=log, stderr=subprocess.STDOUT,
+                                    start_new_session=job.kind != "run")
         finally:
             log.close()
 
-    def on_end(job, ok):
+    def stop(self, proc, job):
+        driver.stop(proc, group=job.kind != "run")
+
+    def on_end(self, job, ok):
         if not ok:
-            print(open(log_of(job)).read()[-2000:], file=sys.stderr)
+            print(open(self.log_of(job)).read()[-2000:], file=sys.stderr)
 
-    def say(text, error=False):
-        print(text, file=sys.stderr if error else sys.stdout, flush=True)
 
-    # campaigns/run stops its jobs itself, checkpointed; a ramp and its YADE are one group
-    stop = lambda proc, job: driver.stop(proc, group=job.kind != "run")  # noqa: E731
-    with driver.sigterm_as_interrupt(), tempfile.TemporaryDirectory() as tmp:
+def say(text, error=False):
+    """A line of the queue's progress, on stdout (stderr if ``error``), at once."""
+    print(text, file=sys.stderr if error else sys.stdout, flush=True)
+
+
+def run_queue(todo, kept_failed, replan, directory, slots, deadline=None, rate=cost.RATE):
+    """Run the jobs ``todo`` on ``slots`` cores (lib.campaigns.jobqueue.Queue, each job by
+    :class:`Processes`), ``replan(started)`` after each; within a sitting up to ``deadline``
+    (epoch s, or None) at ``rate`` particle-steps/s. Exit status: 0, 1 if a job failed in this
+    call, 4 if interrupted (Ctrl-C or SIGTERM: the running jobs are stopped, chute runs
+    checkpoint)."""
+    until = time.strftime("%H:%M", time.localtime(deadline)) if deadline is not None else ""
+    with tempfile.TemporaryDirectory() as tmp:
+        procs = Processes(directory, tmp, deadline, rate)
         queue = jobqueue.Queue(
-            todo, slots, launch=launch, stop=stop,
+            todo, slots, launch=procs.launch, stop=procs.stop,
             complete=lambda out: ran_to_end(os.path.join(directory, out)), replan=replan,
             kept_failed=kept_failed, cost=lambda job: job_seconds(job, directory, rate),
             deadline=deadline, until=until, say=say)
         try:
-            queue.run(on_end=on_end)
+            with driver.sigterm_as_interrupt():
+                queue.run(on_end=procs.on_end)
         except KeyboardInterrupt:   # Ctrl-C or SIGTERM: every job stops, chute runs checkpoint
             print(f"{TOOL}: interrupted: stopping the running jobs (chute runs checkpoint; the "
                   f"command again resumes them)", file=sys.stderr, flush=True)
@@ -292,6 +309,36 @@ def planning_command(table, out, site, to_targets=False, docs=None, law_settings
         (["--law-settings", law_settings] if law_settings else [])
 
 
+def submit_rows(rows, path, out, site, after=()):
+    """campaigns/run --slurm on ``rows`` (table rows, written to the table ``path``) into
+    ``out``, after the tasks ``after`` (``afterok``; each row then runs only if its start is a
+    steady flow); its output passed on. (exit status, the array id it submitted or None)."""
+    batch.write_table(path, rows)
+    dep = ([f"--sbatch-arg=--dependency=afterok:{':'.join(sorted(after))}",
+            "--sbatch-arg=--kill-on-invalid-dep=yes", "--steady-start"] if after else [])
+    r = subprocess.run(driver.script("run", path, "--out", out, "--slurm", *dep, *site.args()),
+                       cwd=driver.ROOT, capture_output=True, text=True)
+    sys.stdout.write(r.stdout)
+    sys.stderr.write(r.stderr)
+    m = re.search(r"submitted: array (\d+)", r.stdout)
+    return r.returncode, (m.group(1) if m else None)
+
+
+def last_job(record, queue, out):
+    """Once no run of ``out`` is queued: ('queued', id) if the study's last job (aggregation,
+    docs) is in the ``queue``, ('done', id) if it ran after the newest result and exited 0,
+    else ('submit', None): it is to be submitted."""
+    finals = [s.get("final") for s in record["submissions"] if s.get("final")]
+    if finals and finals[-1] in queue:
+        return "queued", finals[-1]
+    done = os.path.join(out, "slurm", "tasks", "final.exit")
+    newest = max([os.path.getmtime(f) for f in finished(out)], default=0.0)
+    if finals and os.path.exists(done) and os.path.getmtime(done) > newest and \
+            slurm.parse_exit_record(open(done).read())["exit"] == 0:
+        return "done", finals[-1]
+    return "submit", None
+
+
 def slurm_round(table, checked, directory, stop, site, to_targets=False, docs=None,
                 law_settings=None):
     """One round of the study on SLURM (``--slurm``, campaigns/friction's docstring): the
@@ -315,35 +362,25 @@ def slurm_round(table, checked, directory, stop, site, to_targets=False, docs=No
     stamp = slurm.stamp()
     submitted = []
 
-    def run_rows(rows, tag, after=()):
-        """campaigns/run --slurm on ``rows`` (table rows), after the tasks ``after``."""
-        path = os.path.join(out, "slurm", f"round-{stamp}-{tag}.table")
-        batch.write_table(path, rows)
-        dep = ([f"--sbatch-arg=--dependency=afterok:{':'.join(sorted(after))}",
-                "--sbatch-arg=--kill-on-invalid-dep=yes", "--steady-start"] if after else [])
-        r = subprocess.run(driver.script("run", path, "--out", out, "--slurm", *dep,
-                                         *site.args()),
-                           cwd=driver.ROOT, capture_output=True, text=True)
-        sys.stdout.write(r.stdout)
-        sys.stderr.write(r.stderr)
-        m = re.search(r"submitted: array (\d+)", r.stdout)
-        if m:
-            submitted.append(m.group(1))
-        return r.returncode
-
     def fresh(name):
         ok, why = submittable(name, out, queued, record)
         if why:
             print(why, file=sys.stderr)
         return ok
 
+    def round_table(tag):
+        return os.path.join(out, "slurm", f"round-{stamp}-{tag}.table")
+
     # the table's own rows (the profile runs)
     queued = slurm.queued_rows(record, queue)
     if table:
         rows = [(row, batch.job_params(row)) for _, row in batch.read_table(table)]
         missing = [row for row, p in rows if fresh(batch.job_name(row, p))]
-        if missing and run_rows(missing, "table") != 0:
-            return driver.FAILED
+        if missing:
+            code, array = submit_rows(missing, round_table("table"), out, site)
+            submitted += [array] if array else []
+            if code != 0:
+                return driver.FAILED
     record, queue = slurm.read_record(out), slurm.queue() or {}
     queued = slurm.queued_rows(record, queue)
     # the laws: planned from the start states there, and from those still queued
@@ -354,7 +391,9 @@ def slurm_round(table, checked, directory, stop, site, to_targets=False, docs=No
         if name + ".h5" not in have and name in queued:
             jobs += frictionmethods.plan(path, p, batch.result_name, "c", stop=stop)
     for i, (after, rows) in enumerate(sorted(law_groups(jobs, out, queued, fresh).items())):
-        if run_rows(rows, f"laws{i}", after):
+        code, array = submit_rows(rows, round_table(f"laws{i}"), out, site, after)
+        submitted += [array] if array else []
+        if code:
             return driver.FAILED
     record, queue = slurm.read_record(out), slurm.queue() or {}
     queued = slurm.queued_rows(record, queue)
@@ -372,18 +411,13 @@ def slurm_round(table, checked, directory, stop, site, to_targets=False, docs=No
         print(f"round: {len(queued)} run(s) queued ({len(submitted)} array(s) submitted now); "
               f"planning job {job} after them (afterany)")
         return driver.DONE
-    finals = [s.get("final") for s in record["submissions"] if s.get("final")]
-    if finals and finals[-1] in queue:
-        print(f"every run has ended; the last job {finals[-1]} is queued")
-        return driver.DONE
-    done = os.path.join(out, "slurm", "tasks", "final.exit")
-    newest = max([os.path.getmtime(f) for f in finished(out)], default=0.0)
-    if finals and os.path.exists(done) and os.path.getmtime(done) > newest and \
-            slurm.parse_exit_record(open(done).read())["exit"] == 0:
-        print(f"every run has ended and the last job {finals[-1]} ran after the newest result: "
+    state, final = last_job(record, queue, out)
+    if state == "queued":
+        print(f"every run has ended; the last job {final} is queued")
+    elif state == "done":
+        print(f"every run has ended and the last job {final} ran after the newest result: "
               f"nothing to submit")
-        return driver.DONE
-    if docs:
+    elif docs:
         script = os.path.join(out, "slurm", f"{stamp}-final.sbatch")
         with open(script, "w") as f:
             f.write(slurm.docs_script(root=driver.ROOT, out=out, partition=site.partition,

@@ -66,7 +66,8 @@ def describe(deadline, now):
 def left_line(name, cost, by="the deadline"):
     """What a driver says of the job ``name`` it does not start: its ``cost`` (core-seconds,
     in core-minutes) does not end ``by`` the deadline (its time, HH:MM, or 'the deadline')."""
-    return f"left for the next sitting: {name} (up to {cost / 60:.0f} core-min, does not end by {by})"
+    return (f"left for the next sitting: {name} (up to {cost / 60:.0f} core-min, does not end "
+            f"by {by})")
 
 
 def left_fraction(t_done, t_end):
