@@ -120,3 +120,18 @@ def test_drive_refuses_in_one_line_before_any_work(tmp_path, capsys):
     assert refused(table(tmp_path, "theta\n20\n20\n"), out).startswith(
         "rows give the same run twice: ['chute-")
     assert not os.path.exists(out)
+
+
+def test_a_driver_frees_the_rows_it_will_not_run_for_another_driver(tmp_path):
+    from lib.run import runcontrol
+    out = str(tmp_path)
+    names = ["a", "b", "c"]
+    try:
+        assert tablerun.claim_rows(out, names, look_only=False) == set()
+        held = lambda n: runcontrol.lock_held(os.path.join(out, "logs", n))  # noqa: E731
+        assert all(held(n) for n in names)
+        tablerun.free_rows(out, names, running=["a"])     # b complete, c left for the next sitting
+        assert held("a") and not held("b") and not held("c")
+        assert tablerun.claim_rows(out, ["c"], look_only=True) == set()   # free for another driver
+    finally:
+        runcontrol.release_all()

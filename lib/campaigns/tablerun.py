@@ -26,7 +26,7 @@ from lib.run import h5schema, runcontrol
 from lib.study import cost, results
 
 __all__ = ["TOOL", "Row", "Sorting", "SlurmRequest", "read_rows", "check_out", "sort_rows",
-           "yade_job", "in_sitting", "ending", "claim_rows", "slurm_queued", "move_aside",
+           "yade_job", "in_sitting", "ending", "claim_rows", "free_rows", "slurm_queued", "move_aside",
            "run_local", "run_slurm", "drive"]
 
 TOOL = "campaigns/run"
@@ -176,7 +176,7 @@ def ending(pending, out, stopped, status=results.run_status):
 def claim_rows(out, names, look_only):
     """The rows of ``names`` that another campaigns/run on ``out`` is running: each driver
     holds the lock DIR/logs/<name>.lock (lib.run.runcontrol) of every row it takes, for its whole
-    life, so that two drivers on one folder (campaigns/friction runs several at once, each on
+    life (but those it will not run: :func:`free_rows`), so that two drivers on one folder (campaigns/friction runs several at once, each on
     its own rows) never run, log or judge the same row. ``look_only`` (a dry run, SLURM) takes
     no lock and only reports."""
     elsewhere = set()
@@ -191,6 +191,14 @@ def claim_rows(out, names, look_only):
         except OSError:
             elsewhere.add(name)
     return elsewhere
+
+
+def free_rows(out, names, running):
+    """Release the locks this driver took (:func:`claim_rows`) on the rows of ``names`` it will
+    not run (``running``: the names it will): complete rows, and those left for the next
+    sitting, which another campaigns/run on ``out`` may then take while this one runs."""
+    for name in set(names) - set(running):
+        runcontrol.release_lock(os.path.join(out, "logs", name))
 
 
 def slurm_queued(out, dry_run):
@@ -420,6 +428,8 @@ def _drive(table, out, cores, until, rate, dry_run, slurm_req):
         for line in lines:
             print(line)
     pending = [j[:3] for j in pending]
+    if not dry_run and slurm_req is None:
+        free_rows(out, names, [name for name, _, _ in pending])
     if slurm_req is not None:
         return run_slurm(slurm_req, table, out, rows, pending, dry_run)
     if dry_run or not pending:
