@@ -11,6 +11,7 @@ from lib.campaigns import batch, driver, lawrounds
 from lib.run import h5schema
 from lib.study import frictionmethods as fm
 from tests.test_analysis import bagnold_run
+from tests.conftest import ROOT
 
 START = "chute-Dr2-Sr0.25-theta17-H30-seed1-graded1.h5"
 
@@ -45,9 +46,13 @@ def test_slurm_and_to_targets_are_method_c_only():
     lawrounds.check_options("abc")
 
 
-def test_the_results_folder_is_dir_or_the_first_source_s(tmp_path):
+def test_the_results_folder_is_dir_or_the_first_source_s_or_the_table_s(tmp_path):
     assert lawrounds.results_folder(None, [str(tmp_path / "a.h5")]) == str(tmp_path)
     assert lawrounds.results_folder(str(tmp_path)) == str(tmp_path)
+    paper = lawrounds.results_folder(None, table="campaigns/paper.table")
+    assert paper == os.path.join(ROOT, "campaigns", "results", "paper")
+    with pytest.raises(ValueError, match=r"results/nosuch' is not a results folder$"):
+        lawrounds.results_folder(None, table="x/nosuch.table")
     with pytest.raises(ValueError, match=r"^--dir=None is not a results folder$"):
         lawrounds.results_folder(None, [])
     with pytest.raises(ValueError, match=r"^--dir='/no/such' is not a results folder$"):

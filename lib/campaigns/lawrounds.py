@@ -62,10 +62,16 @@ def check_options(methods, slurm=False, to_targets=False):
         raise ValueError(f"--to-targets extends method c's points, got --methods {methods}")
 
 
-def results_folder(directory, sources=()):
-    """The results folder: ``directory`` (``--dir``) or else the first source's folder;
-    ValueError if that is no folder."""
-    directory = directory or (os.path.dirname(sources[0]) if sources else None)
+def results_folder(directory, sources=(), table=None):
+    """The results folder: ``directory`` (``--dir``), else the first source's folder, else
+    for a campaign ``table`` campaigns/results/<its name> (where campaigns/keep keeps a
+    table's results: campaigns/paper.table's are in campaigns/results/paper); ValueError if
+    that is no folder."""
+    if not directory and sources:
+        directory = os.path.dirname(sources[0])
+    elif not directory and table:
+        stem = os.path.splitext(os.path.basename(table))[0]
+        directory = os.path.join(driver.ROOT, "campaigns", "results", stem)
     if not directory or not os.path.isdir(directory):
         raise ValueError(f"--dir={directory!r} is not a results folder")
     return directory
@@ -449,7 +455,7 @@ def drive(*, sources=(), table=None, directory=None, methods=frictionmethods.CAM
         deadline = driver.deadline(until, time.time(), announce=False)
         if slurm and table and directory and not dry_run:
             os.makedirs(directory, exist_ok=True)   # from an empty folder: the table's rows first
-        directory = results_folder(directory, sources)
+        directory = results_folder(directory, sources, table)
     except ValueError as err:
         return driver.refuse(TOOL, err)
     directory = os.path.relpath(os.path.abspath(directory), driver.ROOT)
