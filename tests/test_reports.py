@@ -226,8 +226,9 @@ def test_the_replica_tables_of_two_seeds_of_a_scene(tmp_path):
     assert corr.column("R") == [2] and math.isnan(corr.column("r_vx_slip")[0])
 
 
-def test_a_campaign_law_that_misses_the_b_target_and_the_jobs_left_to_meet_it():
-    from lib.study import lawreports
+def law_missing_b():
+    """(points, fits, costs, work left) of a campaign law of Dr 4 Sr 3/4 that meets the phi
+    target but not b's, with a method-a fit beside it and three extensions left (core-s)."""
     fits = [dict(kind="c", Dr=4.0, Sr=0.75, n=3, phi=0.27, phi_err=0.004, b=0.9, b_err=0.16,
                  chi2=1.0, dof=1),
             dict(kind="a", Dr=4.0, Sr=0.75, n=9, phi=0.27, phi_err=0.001, b=0.9, b_err=0.01,
@@ -235,7 +236,13 @@ def test_a_campaign_law_that_misses_the_b_target_and_the_jobs_left_to_meet_it():
     pts = [((4.0, 0.75), "c", th, 0.04, 0.001, 0.3, 0.002) for th in (17.0, 19.0, 21.0)]
     costs = {((4.0, 0.75), "c"): [(17.0, 600.0, 600.0), (19.0, 300.0, 300.0),
                                   (21.0, 300.0, 300.0)]}
-    t = lawreports.campaign_laws(pts, fits, costs, {(4.0, 0.75): [600.0, 1200.0, 1800.0]})
+    return pts, fits, costs, {(4.0, 0.75): [600.0, 1200.0, 1800.0]}
+
+
+def test_a_campaign_law_that_misses_the_b_target_and_the_jobs_left_to_meet_it():
+    from lib.study import lawreports
+    pts, fits, costs, left = law_missing_b()
+    t = lawreports.campaign_laws(pts, fits, costs, left)
     (r,) = t.records()                                   # the campaign's method only
     assert (r["mixture"], r["points"], r["slopes"]) == ("Dr 4 Sr 0.75", 3, (17.0, 19.0, 21.0))
     assert r["phi_meets"] and not r["b_meets"] and r["chi2_dof"] == 1.0

@@ -181,14 +181,8 @@ def test_claim_viii_from_the_campaign_method_laws():
 
 
 def test_laws_table_says_which_law_misses_the_targets_and_the_work_that_would_meet_them():
-    fits = [dict(kind="c", Dr=4.0, Sr=0.75, n=3, phi=0.27, phi_err=0.004, b=0.9, b_err=0.16,
-                 chi2=1.0, dof=1),
-            dict(kind="a", Dr=4.0, Sr=0.75, n=9, phi=0.27, phi_err=0.001, b=0.9, b_err=0.01,
-                 chi2=1.0, dof=7)]
-    pts = [((4.0, 0.75), "c", th, 0.04, 0.001, 0.3, 0.002) for th in (17.0, 19.0, 21.0)]
-    costs = {((4.0, 0.75), "c"): [(17.0, 600.0, 600.0), (19.0, 300.0, 300.0),
-                                  (21.0, 300.0, 300.0)]}
-    left = {(4.0, 0.75): [600.0, 1200.0, 1800.0]}            # its extensions, core-seconds
+    from tests.test_reports import law_missing_b
+    pts, fits, costs, left = law_missing_b()                 # left: its extensions, core-s
     table = method_tables.laws_table(pts, fits, costs, left).splitlines()
     assert len(table) == 5                                   # the campaign's method only
     assert table[2] == ("| Dr 4 Sr 0.75 | 3 | 17, 19, 21 | 0.2700 ± 0.0040 | 0.90 ± 0.16 | 1.00 "
