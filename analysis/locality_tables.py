@@ -1,6 +1,6 @@
 """The "Is the law local?" blocks of docs/study.md: the weight balance of the consistent fields
 bin by bin, their dependence on the kernel width, and the friction law across heights (lib.physics.cg,
-lib.physics.locality). The balance and width tables render lib.study.consistent's data; the
+lib.physics.locality). The balance and width tables render lib.reports.consistent's data; the
 others take the chute runs' entries of the study's catalogue (lib.study.catalogue,
 analysis/study_docs.load) and return markdown; :func:`figure` draws mu*(I_D) coloured by H and
 b against H."""
@@ -18,7 +18,7 @@ import numpy as np  # noqa: E402
 
 from analysis.markdown import cell, cells, claim_row, pm  # noqa: E402
 from lib.physics import locality, params  # noqa: E402
-from lib.study import consistent  # noqa: E402
+from lib.reports import consistent  # noqa: E402
 
 __all__ = ["WIDTHS", "consistent_runs", "points", "balance_table", "width_table",
            "locality_table", "figure", "claims_rows"]
@@ -30,13 +30,13 @@ WORST = 3
 
 
 def _label(r):
-    """A flow's name from a record of lib.study.consistent's tables."""
+    """A flow's name from a record of lib.reports.consistent's tables."""
     return (f"{r['mixture']}, H {r['H']:g}, {r['theta']:g}°"
             + ("" if r["state"] == "steady" else f" ({r['state']})"))
 
 
 def balance_table(t, csv_name="balance.csv"):
-    """Markdown of lib.study.consistent.balances ``t``: the results that balance the weight
+    """Markdown of lib.reports.consistent.balances ``t``: the results that balance the weight
     least well with the consistent fields, and how far the whole list (the CSV ``csv_name`` of
     docs/study/) goes, for those and for the mixed fields of the same runs."""
     if not len(t):
@@ -58,8 +58,8 @@ def balance_table(t, csv_name="balance.csv"):
 
 
 def width_table(t, csv_name="widths.csv"):
-    """Markdown of lib.study.consistent.widths ``t``: the results whose <I_D> moves most with
-    the kernel width (lib.study.consistent.spread), each width's <I_D> and balance; the whole
+    """Markdown of lib.reports.consistent.widths ``t``: the results whose <I_D> moves most with
+    the kernel width (lib.reports.consistent.spread), each width's <I_D> and balance; the whole
     list is the CSV ``csv_name`` of docs/study/."""
     if not len(t):
         return "No result with the consistent fields yet."
@@ -166,7 +166,7 @@ def figure(pts, path):
 
 
 def claims_rows(runs, theta=params.THETA0):
-    """Markdown of lib.study.consistent.claims_of: claims (iii), (iv) and (vii) of the paper
+    """Markdown of lib.reports.consistent.claims_of: claims (iii), (iv) and (vii) of the paper
     re-stated with the consistent fields, on the results of ``runs`` at ``theta`` (deg), one
     cell per flow (mixture and height)."""
     got = {c.name: c for c in consistent.claims_of(runs, theta)}

@@ -1,6 +1,6 @@
 """Markdown of the generated docs: numbers with their errors, and the generated blocks of a page
 (``<!-- generated:NAME -->`` ... ``<!-- /generated:NAME -->``) that analysis/study_docs.py
-fills and checks. The precision of a number is lib.study.datatable's (:func:`pm`, :func:`cell`)."""
+fills and checks. The precision of a number is lib.reports.datatable's (:func:`pm`, :func:`cell`)."""
 import math
 import os
 import re
@@ -8,7 +8,7 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from lib.study.datatable import Measured, decimals, number  # noqa: E402
+from lib.reports.datatable import Measured, decimals, number  # noqa: E402
 
 __all__ = ["pm", "cell", "cells", "claim_row", "fill", "hand_numbers"]
 
@@ -24,7 +24,7 @@ def pm(x, e, digits=2):
 
 
 def cell(v, fmt="g"):
-    """The markdown of one cell of a lib.study.datatable.Table: a Measured number as
+    """The markdown of one cell of a lib.reports.datatable.Table: a Measured number as
     :func:`pm`, a bool as yes / no, a tuple as its items joined by ', ', a number by its
     column's format spec ``fmt``, None or NaN as '–', a label as it is."""
     if isinstance(v, Measured):
@@ -39,13 +39,13 @@ def cell(v, fmt="g"):
 
 
 def cells(table, record):
-    """{column name: markdown} of one record (lib.study.datatable.Table.records) of ``table``."""
+    """{column name: markdown} of one record (lib.reports.datatable.Table.records) of ``table``."""
     return {c.name: cell(record[c.name], c.fmt) for c in table.columns}
 
 
 def claim_row(claim, measure, cells_, verdict, failed=()):
     """A row of a claims table: the claim, what measures it, the measure per flow
-    (``cells_``), the verdict (lib.study.reports.verdict) and, when it holds only partly, the
+    (``cells_``), the verdict (lib.reports.sections.verdict) and, when it holds only partly, the
     flows where it fails (``failed``, names)."""
     fails = f": fails for {', '.join(failed)}" if verdict == "partly" and failed else ""
     return f"| {claim} | {measure} | {'; '.join(cells_) or '–'} | {verdict}{fails} |"

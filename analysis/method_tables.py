@@ -1,7 +1,7 @@
 """The friction-law methods compared (docs/study.md): per mixture and
 method its fit, marginal cost, agreement with the slow ramp and with the steady runs, and
 the campaign's choice (lib.study.frictionmethods.choose): the markdown of
-lib.study.lawreports' data, and which ramps stayed quasi-steady (:func:`steadiness_of_ramps`)."""
+lib.reports.lawreports' data, and which ramps stayed quasi-steady (:func:`steadiness_of_ramps`)."""
 import math
 import os
 import sys
@@ -10,7 +10,8 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from analysis import ramp_vs_steady  # noqa: E402
 from analysis.markdown import cells  # noqa: E402
-from lib.study import frictionmethods, lawreports  # noqa: E402
+from lib.study import frictionmethods  # noqa: E402
+from lib.reports import lawreports  # noqa: E402
 
 __all__ = ["steadiness_of_ramps", "method_rows", "to_target", "methods_table", "laws_table"]
 
@@ -48,7 +49,7 @@ def _slopes(slopes):
 
 
 def methods_table(pts, fits, costs, z_steady):
-    """Markdown of lib.study.lawreports.methods: the friction-law methods compared and the
+    """Markdown of lib.reports.lawreports.methods: the friction-law methods compared and the
     choice."""
     t = lawreports.methods(pts, fits, costs, z_steady)
     if not len(t):
@@ -78,7 +79,7 @@ def methods_table(pts, fits, costs, z_steady):
 
 
 def laws_table(pts, fits, costs, left=None):
-    """Markdown of lib.study.lawreports.campaign_laws: every mixture's law by the campaign's
+    """Markdown of lib.reports.lawreports.campaign_laws: every mixture's law by the campaign's
     method against the targets, the work it took and the jobs left that would bring it there
     (``left``), with a summary line."""
     t = lawreports.campaign_laws(pts, fits, costs, left)

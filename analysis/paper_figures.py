@@ -44,7 +44,7 @@ import numpy as np  # noqa: E402
 
 from analysis import friction_law  # noqa: E402
 from lib.study import catalogue, csvtable, frictionmethods  # noqa: E402
-from lib.study.reports import comparable  # noqa: E402
+from lib.reports.sections import comparable  # noqa: E402
 from lib.physics import errors, lawfit, params, rheology  # noqa: E402
 from lib.run import inputs, summary  # noqa: E402
 

@@ -2,14 +2,14 @@
 against their stated errors, per replica its window and widening, the error model
 (lib.physics.errors) fitted to them and tested out of sample. Each function takes the chute
 runs' entries of the study's catalogue (lib.study.catalogue, analysis/study_docs.load) and
-returns the markdown of lib.study.replicareports' data."""
+returns the markdown of lib.reports.replicareports' data."""
 import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from analysis.markdown import cells  # noqa: E402
-from lib.study import replicareports  # noqa: E402
+from lib.reports import replicareports  # noqa: E402
 
 __all__ = ["replica_table", "replica_scenes", "error_model_table", "crossval_table",
            "replica_diagnostics"]
@@ -28,7 +28,7 @@ def _rows(t, compose):
 
 
 def replica_table(runs):
-    """Markdown of lib.study.replicareports.scatter: scene x quantity, before and after the
+    """Markdown of lib.reports.replicareports.scatter: scene x quantity, before and after the
     error model, then the factor by which the stated errors fall short, pooled."""
     per_scene, pooled = replicareports.scatter(runs)
     lines = _head("scene", "quantity", "R", "mean", "scatter", "stated error before",
@@ -47,7 +47,7 @@ def replica_table(runs):
 
 
 def error_model_table(runs):
-    """Markdown of lib.study.replicareports.error_model: per quantity the pooled χ²/dof of the
+    """Markdown of lib.reports.replicareports.error_model: per quantity the pooled χ²/dof of the
     replicas, its bound, the floor they call for and the one in force."""
     t = replicareports.error_model(runs)
     return "\n".join(_head("quantity", "scenes", "pooled χ²/dof", "95 % upper bound",
@@ -56,7 +56,7 @@ def error_model_table(runs):
 
 
 def crossval_table(runs):
-    """Markdown of lib.study.replicareports.crossval: the error model tested out of sample."""
+    """Markdown of lib.reports.replicareports.crossval: the error model tested out of sample."""
     t = replicareports.crossval(runs)
     if t is None:
         return "Needs replicas of two scenes or more."
@@ -66,7 +66,7 @@ def crossval_table(runs):
 
 
 def replica_diagnostics(runs):
-    """Markdown of lib.study.replicareports.diagnostics: per replica its window, widening,
+    """Markdown of lib.reports.replicareports.diagnostics: per replica its window, widening,
     blocking growth, slip and bed; then across each scene's replicas the correlations."""
     per_replica, corr = replicareports.diagnostics(runs)
     lines = _head("scene", "seed", "window (t0)", "tau_vx (t0)", "widening", "blocking growth",

@@ -1,6 +1,6 @@
 """Every number and figure of docs/study.md (and the replica table of docs/benchmark.md), made
-from the committed results by one command. The tables are computed as data in lib/study
-(lib.study.reports, consistent, lawreports, replicareports) and rendered by analysis/
+from the committed results by one command. The tables are computed as data in lib/reports
+(sections, consistent, lawreports, replicareports) and rendered by analysis/
 (study_tables: this page's own sections, method_tables: the friction-law methods,
 locality_tables: the consistent fields and the law across heights, replica_tables:
 docs/benchmark.md; markdown: the helpers); here each block is filled and checked.
@@ -11,7 +11,7 @@ RESULTS: folders of committed results (default campaigns/results/paper). Writes 
 friction_law.csv and paper_table.md of analysis/paper_figures.py into docs/study/, and
 replaces the generated blocks of docs/study.md and docs/benchmark.md, each between
 ``<!-- generated:NAME -->`` and ``<!-- /generated:NAME -->``. The long per-run lists the
-page links to go to docs/study/ as CSV (lib.study.datatable). With --check nothing is written:
+page links to go to docs/study/ as CSV (lib.reports.datatable). With --check nothing is written:
 it exits 1 naming every block and generated table of docs/study/ that differs from what the
 results give, or any decimal number written by hand outside a generated block of
 docs/study.md, so that no number in the study can drift from its data.
@@ -29,8 +29,8 @@ from analysis import (friction_law, locality_tables, method_tables, paper_figure
                       plan_tables, replica_tables, study_tables)
 from analysis.markdown import fill, hand_numbers  # noqa: E402
 
-from lib.study import catalogue, consistent, cost, csvtable, datatable, laws, reports  # noqa: E402
-from lib.campaigns import batch  # noqa: E402
+from lib.study import catalogue, cost, csvtable  # noqa: E402
+from lib.reports import consistent, datatable, lawreports, sections  # noqa: E402
 
 STUDY = os.path.join(ROOT, "docs", "study.md")
 BENCHMARK = os.path.join(ROOT, "docs", "benchmark.md")
@@ -44,7 +44,7 @@ CELL_RESULTS = os.path.join(ROOT, "campaigns", "results", "cell")
 HEIGHTS_RESULTS = os.path.join(ROOT, "campaigns", "results", "heights")
 #: law points started from the deposit (campaigns/independent.table): the plan with independent starts
 INDEPENDENT_RESULTS = os.path.join(ROOT, "campaigns", "results", "independent")
-THETA = reports.THETA        #: deg, the slope of the profiles and Figs. 2b, 3a
+THETA = sections.THETA        #: deg, the slope of the profiles and Figs. 2b, 3a
 def load(dirs):
     """The chute runs' entries (lib.study.catalogue.Entry) of the results folders ``dirs``, in
     file-name order, each file read once."""
@@ -74,25 +74,6 @@ def estimate_block(table=PAPER_TABLE):
     return "\n".join(lines)
 
 
-def targets_left(cat, folder, table=PAPER_TABLE):
-    """{mixture key: [work in core-seconds, at most, of each job not run yet]} of what brings
-    each law of ``table``'s sources in the results ``folder`` (its catalogue ``cat``,
-    lib.study.catalogue) to the targets (lib.study.laws.target_plan; a job has run when its
-    result is in the folder)."""
-    sources = []
-    for path in batch.table_sources(table, folder):
-        try:
-            e = cat.by_name(os.path.basename(path))
-        except KeyError:
-            continue                    # not finished
-        if e.steady:
-            sources.append((path, e.attrs))
-    plan = laws.target_plan(sources, cat, batch.result_name)
-    return {key: [cost.job_cost(batch.job_params(batch.table_row(j.params)))[2] for j in jobs
-                  if not os.path.exists(os.path.join(folder, j.out))]
-            for key, jobs in plan.items()}
-
-
 def _sizes(cat, folder):
     """{path relative to ``folder``: bytes} of the results in its catalogue ``cat``: those
     lib.study.results.sizes counts (the finished results of the folder and its ramps/)."""
@@ -107,7 +88,7 @@ def blocks(dirs, cell=CELL_RESULTS, heights=HEIGHTS_RESULTS, figure_data=None, c
     (lib.study.catalogue) that every table takes. ``figure_data``, a dict if given, gets what
     the figures made beside the blocks need: the catalogue of ``dirs`` ('catalogue') and the
     points of the law across heights ('locality'). ``csv_tables``, a dict if given, gets
-    {file name in docs/study/: lib.study.datatable.Table} of the long lists the blocks link to."""
+    {file name in docs/study/: lib.reports.datatable.Table} of the long lists the blocks link to."""
     cats = [catalogue.read(d) for d in dirs]
     cat = catalogue.Catalogue([e for c in cats for e in c])
     cell_cat = catalogue.read(cell) if os.path.isdir(cell) else catalogue.Catalogue([])
@@ -127,7 +108,7 @@ def blocks(dirs, cell=CELL_RESULTS, heights=HEIGHTS_RESULTS, figure_data=None, c
     steady = paper_figures.steady_runs(cat, THETA)
     folders = ([(dirs[0], cats[0])] + ([(cell, cell_cat)] if cell_runs else [])
                + ([(heights, height_cat)] if height_runs else []))
-    halves = reports.halves(runs)
+    halves = sections.halves(runs)
     csvs = {"few_large.csv": halves[0], "balance.csv": consistent.balances(height_runs),
             "widths.csv": consistent.widths(height_runs)}
     if csv_tables is not None:
@@ -144,7 +125,7 @@ def blocks(dirs, cell=CELL_RESULTS, heights=HEIGHTS_RESULTS, figure_data=None, c
         (STUDY, "friction-methods"): method_tables.methods_table(
             pts, fits, costs, method_tables.steadiness_of_ramps(cat)),
         (STUDY, "laws"): method_tables.laws_table(pts, fits, costs,
-                                                  targets_left(cats[0], dirs[0])),
+                                                  lawreports.targets_left(cats[0], dirs[0], PAPER_TABLE)),
         (STUDY, "cost"): study_tables.cost_table(cat, cell_runs),
         (STUDY, "extensions"): study_tables.extensions_table(runs),
         (STUDY, "relaxation"): study_tables.relaxation_table(runs),

@@ -1,5 +1,5 @@
 """The tables of docs/study.md's own sections in markdown: each renders the data
-lib.study.reports computes (numbers at the precision they carry, analysis/markdown.py) with
+lib.reports.sections computes (numbers at the precision they carry, analysis/markdown.py) with
 the prose around it. analysis/study_docs.py fills the page's blocks with them."""
 import os
 import sys
@@ -8,13 +8,14 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from analysis.markdown import cell, cells, claim_row  # noqa: E402
 from lib.physics import claims, params  # noqa: E402
-from lib.study import cost, frictionmethods, reports  # noqa: E402
+from lib.study import cost, frictionmethods  # noqa: E402
+from lib.reports import sections  # noqa: E402
 
 __all__ = ["mixtures_table", "claims_table", "halves_table", "extensions_table",
            "relaxation_table", "unsteady_table", "cell_table", "cost_table"]
 
-THETA = reports.THETA        #: deg, the slope of the profiles and Figs. 2b, 3a
-PAPER_TARGET_CORE_HOURS = reports.PAPER_TARGET_CORE_HOURS
+THETA = sections.THETA        #: deg, the slope of the profiles and Figs. 2b, 3a
+PAPER_TARGET_CORE_HOURS = sections.PAPER_TARGET_CORE_HOURS
 #: rows of a long per-run list kept on the page; the whole list is its CSV in docs/study/
 WORST = 3
 
@@ -28,9 +29,9 @@ def _head(*labels):
 
 
 def mixtures_table(cat, fits):
-    """Markdown of lib.study.reports.mixtures: per mixture of the paper at THETA (and the
+    """Markdown of lib.reports.sections.mixtures: per mixture of the paper at THETA (and the
     quasi-monodisperse layer) its row; missing ones say so."""
-    t = reports.mixtures(cat, fits)
+    t = sections.mixtures(cat, fits)
     lines = _head("Dr", "Sr", "start", "state", "steady from / end (t0)", "⟨I_𝒟⟩", "⟨I⟩", "⟨μ*⟩",
                   "central 𝒟", "ν", "H", "surface v_x", "basal slip", "large grains' y", "φ", "b",
                   "cost (core-min)")
@@ -53,10 +54,10 @@ def mixtures_table(cat, fits):
 
 
 def claims_table(by_key, fits=None, all_runs=None):
-    """Markdown of lib.study.reports.claims_of: the paper's claims (section 4), each with its
+    """Markdown of lib.reports.sections.claims_of: the paper's claims (section 4), each with its
     measure per mixture and its verdict."""
     name = lambda k: params.mixture_name(*k)  # noqa: E731
-    got = {c.name: c for c in reports.claims_of(by_key, fits, all_runs)}
+    got = {c.name: c for c in sections.claims_of(by_key, fits, all_runs)}
 
     def row(key, claim, measure, cell_of):
         c = got[key]
@@ -113,14 +114,14 @@ def claims_table(by_key, fits=None, all_runs=None):
 
 
 def halves_table(per_run, pooled, csv_name="few_large.csv"):
-    """Markdown of lib.study.reports.halves (``per_run``, ``pooled``): the runs whose halves
+    """Markdown of lib.reports.sections.halves (``per_run``, ``pooled``): the runs whose halves
     differ most (the whole list is the CSV ``csv_name`` of docs/study/), then the pooled
     Σz²/n per group."""
     if not len(pooled):
         return f"No steady mixture run at {THETA:g}° yet."
-    zs = [f"z_{q}" for q in reports.HALVES]
+    zs = [f"z_{q}" for q in sections.HALVES]
     worst = sorted(per_run.records(), key=lambda r: -max(abs(r[z]) for z in zs))[:WORST]
-    lines = _head("mixture", "large grains", "window (t0)", *(f"z({q})" for q in reports.HALVES))
+    lines = _head("mixture", "large grains", "window (t0)", *(f"z({q})" for q in sections.HALVES))
     for r in worst:
         c = cells(per_run, r)
         lines.append(_row(f"{c['mixture']} seed {c['seed']}", c["large_grains"],
@@ -137,9 +138,9 @@ def halves_table(per_run, pooled, csv_name="few_large.csv"):
 
 
 def extensions_table(runs):
-    """Markdown of lib.study.reports.extensions: each law point and its extension, their
+    """Markdown of lib.reports.sections.extensions: each law point and its extension, their
     difference in combined errors, pooled."""
-    pairs, pooled = reports.extensions(runs)
+    pairs, pooled = sections.extensions(runs)
     if not len(pairs):
         return "No law point extended yet."
     lines = _head("mixture", "slope (deg)", "windows (t0): point, extension",
@@ -163,9 +164,9 @@ def extensions_table(runs):
 
 
 def relaxation_table(runs):
-    """Markdown of lib.study.reports.relaxation: per group of law runs from a steady
+    """Markdown of lib.reports.sections.relaxation: per group of law runs from a steady
     neighbour, the first averaging block against the others."""
-    t = reports.relaxation(runs)
+    t = sections.relaxation(runs)
     if not len(t):
         return "No law run from a steady neighbour yet."
     lines = _head("law runs", "runs", "steady from (t0 after the start, median)",
@@ -177,9 +178,9 @@ def relaxation_table(runs):
 
 
 def unsteady_table(runs):
-    """Markdown of lib.study.reports.unsteady: each complete run not steady by its cap, its
+    """Markdown of lib.reports.sections.unsteady: each complete run not steady by its cap, its
     windows and what its continuation at its slope found."""
-    t = reports.unsteady(runs)
+    t = sections.unsteady(runs)
     if not len(t):
         return "Every complete run is steady."
     lines = _head("run", f"windows of {t.summary['window']:g} t0 from t = 0", "mean v_x (√(g d_s))",
@@ -190,18 +191,18 @@ def unsteady_table(runs):
         then = ("–" if r["then_status"] is None else
                 f"{c['then_state']}, {c['then_t_steady']} / {c['then_t_end']}, {c['then_I_D']}"
                 if r["then_status"] == "complete" else c["then_status"])
-        at = f", L = {c['L']}" if r["L"] != reports.PAPER_L else ""
+        at = f", L = {c['L']}" if r["L"] != sections.PAPER_L else ""
         lines.append(_row(f"{c['mixture']} seed {c['seed']} at {c['theta']}° ({c['start']}{at}, "
                           f"{c['t_end']} t0)", c["windows"], c["vx_mean"], c["y_large"], then))
     return "\n".join(lines)
 
 
 def cell_table(cell_runs, steady):
-    """Markdown of lib.study.reports.cell: each run in a longer cell beside its mixture's
+    """Markdown of lib.reports.sections.cell: each run in a longer cell beside its mixture's
     profile run of the paper's cell."""
     if not cell_runs:
         return "No run in a longer cell yet."
-    t = reports.cell(cell_runs, steady)
+    t = sections.cell(cell_runs, steady)
     lines = _head("mixture", "L (d_s)", "large grains", "state", "steady from / end (t0)",
                   "layers small / mixed / large (d_s)", "three layers", "𝒟 bed → top", "⟨I_𝒟⟩",
                   "central 𝒟", "large grains' y", "z against L = 50")
@@ -217,9 +218,9 @@ def cell_table(cell_runs, steady):
 
 
 def cost_table(cat, cell_runs=()):
-    """Markdown of lib.study.reports.costs: the measured cost of the results by part, the
+    """Markdown of lib.reports.sections.costs: the measured cost of the results by part, the
     paper's against its budget, and the jobs' wall time against the cost model."""
-    t = reports.costs(cat, cell_runs)
+    t = sections.costs(cat, cell_runs)
     if not len(t):
         return "No results yet."
     s = t.summary
@@ -227,7 +228,7 @@ def cost_table(cat, cell_runs=()):
     lines += [_row(*cells(t, r).values()) for r in t.records()]
     lines.append(f"| **all** | {s['results']} | **{s['core_hours']:.2f}** |")
     if s["paper_results"] is not None:
-        names = " and ".join(f"*{p}*" for p in reports.PAPER_PARTS)
+        names = " and ".join(f"*{p}*" for p in sections.PAPER_PARTS)
         done = s["paper_work_hours"]
         lines += ["", f"The paper itself (the parts {names}: "
                       f"{s['paper_results']} results) cost {s['paper_wall_hours']:.2f} core-hours "

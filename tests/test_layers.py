@@ -1,5 +1,5 @@
 """lib/ is a package of layers, each importing only the ones below it:
-physics < run < study < campaigns (lib/__init__.py says what each holds)."""
+physics < run < study < campaigns < reports (lib/__init__.py says what each holds)."""
 import ast
 import importlib
 import os
@@ -8,7 +8,7 @@ import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 LIB = os.path.join(ROOT, "lib")
-LAYERS = ("physics", "run", "study", "campaigns")
+LAYERS = ("physics", "run", "study", "campaigns", "reports")
 
 
 def modules():

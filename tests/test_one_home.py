@@ -107,9 +107,9 @@ def test_check_run_prints_the_balance_and_the_summary_every_reader_sees(tmp_path
 
 def test_no_reader_divides_by_the_weight_itself():
     """P / P_w - 1 and its block errors are rheology.momentum_balance's (rel, rel_err): the
-    consistent fields' balance table (lib.study.consistent.balance) reads them too."""
+    consistent fields' balance table (lib.reports.consistent.balance) reads them too."""
     import re
-    from lib.study import consistent
+    from lib.reports import consistent
     from tests.test_analysis import bagnold_run
     bad = [p for p, text in sources("lib", "analysis", "campaigns")
            if not p.endswith(os.path.join("physics", "rheology.py"))

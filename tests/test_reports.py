@@ -1,4 +1,4 @@
-"""The study's tables as data (lib.study.datatable, lib.study.reports, lib.study.consistent), on
+"""The study's tables as data (lib.reports.datatable, lib.reports.sections, lib.reports.consistent), on
 small synthetic results: what each table holds, without its markdown."""
 import math
 import os
@@ -8,8 +8,9 @@ import pytest
 
 from analysis import markdown
 from lib.run import h5schema, summary
-from lib.study import catalogue, consistent, csvtable, datatable, reports
-from lib.study.datatable import Column, Measured, Table
+from lib.study import catalogue, csvtable
+from lib.reports import consistent, datatable, sections
+from lib.reports.datatable import Column, Measured, Table
 from tests.test_analysis import bagnold_run
 from tests.test_results import _start
 from tests.conftest import ROOT
@@ -64,7 +65,7 @@ def test_a_csv_does_not_depend_on_the_last_bits_of_a_float(tmp_path):
     ({}, "not measured"), ({"a": True, "b": True}, "confirmed"),
     ({"a": False}, "refuted"), ({"a": True, "b": False}, "partly")])
 def test_a_claims_verdict(holds, verdict):
-    assert reports.verdict(holds) == verdict
+    assert sections.verdict(holds) == verdict
 
 
 def test_the_mixtures_table_holds_each_mixtures_row_and_the_missing_ones(tmp_path):
@@ -72,7 +73,7 @@ def test_the_mixtures_table_holds_each_mixtures_row_and_the_missing_ones(tmp_pat
     _write(tmp_path / "r" / "mono.h5", dr=1.0, sr=0.0)
     cat = catalogue.read(str(tmp_path / "r"))
     fits = [dict(kind="c", Dr=4.0, Sr=0.5, phi=0.27, phi_err=0.004, b=0.9, b_err=0.1)]
-    t = reports.mixtures(cat, fits)
+    t = sections.mixtures(cat, fits)
     assert len(t) == 16 and t.summary["have"] == 1 and t.summary["mono"]
     assert t.summary["core_hours"] == pytest.approx(2 * 600 / 3600)
     rows = {(r["Dr"], r["Sr"]): r for r in t.records()}
@@ -90,7 +91,7 @@ def test_claims_of_a_bagnold_mixture_and_of_laws_alone(tmp_path):
     of the campaign's method with the mono one, and its trend finds b falling."""
     _write(tmp_path / "r" / "mix.h5", dr=4.0, sr=0.5)
     cat = catalogue.read(str(tmp_path / "r"))
-    got = {c.name: c for c in reports.claims_of({(4.0, 0.5): cat[0].run})}
+    got = {c.name: c for c in sections.claims_of({(4.0, 0.5): cat[0].run})}
     d_bed, d_top = got["ii"].values[(4.0, 0.5)]
     assert d_bed == pytest.approx(1.0, abs=0.1) and got["ii"].verdict == "confirmed"
     assert got["vii"].values == {} and not got["vii"].extra["mono"]
@@ -99,7 +100,7 @@ def test_claims_of_a_bagnold_mixture_and_of_laws_alone(tmp_path):
                                       b_err=0.05)
     fits = [law(1.0, 0.0, 0.26, 1.1), law(2.0, 0.25, 0.261, 1.09), law(2.0, 0.75, 0.28, 0.9),
             law(8.0, 0.25, 0.29, 0.8), law(8.0, 0.75, 0.30, 0.5)]
-    got = {c.name: c for c in reports.claims_of({}, fits)}
+    got = {c.name: c for c in sections.claims_of({}, fits)}
     assert got["viii"].failed == [(2.0, 0.25)] and got["viii"].verdict == "partly"
     assert got["viii"].extra["mono"] == (Measured(0.26, 0.003), Measured(1.1, 0.05))
     trend = got["viii-trend"]
@@ -112,7 +113,7 @@ def test_an_extension_of_the_same_flow_differs_by_nothing(tmp_path):
            deposit_theta=17.0, t_avg_from=300.0)
     _write(tmp_path / "r" / "longer.h5", theta=19.0, init="point.h5", init_theta=19.0,
            deposit_theta=17.0, detectSteady=0, t_reached=1500.0, t_avg_from=900.0)
-    pairs, pooled = reports.extensions(catalogue.read(str(tmp_path / "r")).runs())
+    pairs, pooled = sections.extensions(catalogue.read(str(tmp_path / "r")).runs())
     (p,) = pairs.records()
     assert (p["mixture"], p["theta"], p["window_point"], p["window_extension"]) == (
         "Dr 4 Sr 0.5", 19.0, 600.0, 600.0)
@@ -136,20 +137,20 @@ def test_relaxation_finds_a_slower_first_block_of_the_runs_up_the_slope(tmp_path
             run.attrs.update(init_theta=17.0)
         run.summary = dict(summary.flow_summary(run), error_model=summary.ERROR_MODEL)
         h5schema.write_run(tmp_path / f"r{seed}.h5", run)
-    (g,) = reports.relaxation(catalogue.read(str(tmp_path)).runs()).records()   # none down
+    (g,) = sections.relaxation(catalogue.read(str(tmp_path)).runs()).records()   # none down
     assert (g["group"], g["runs"], g["t_steady"], g["block"]) == ("up from a gentler slope", 3,
                                                                   150.0, 100.0)
     first, moved = g["first_block_pct"].value, g["mean_moved_pct"].value
     assert first == pytest.approx(-10.0, abs=0.6) and moved == pytest.approx(first / 8, rel=1e-9)
     assert g["move_in_errors"] == pytest.approx(moved / g["point_err_pct"])
-    assert len(reports.relaxation([])) == 0
+    assert len(sections.relaxation([])) == 0
 
 
 def test_the_halves_of_a_steady_window_and_their_pooled_chi2(tmp_path):
     for seed in (1, 2):
         _write(tmp_path / "r" / f"s{seed}.h5", dr=6.0, sr=0.25, seed=seed, N_l=10)
     _write(tmp_path / "r" / "slope.h5", theta=19.0, dr=6.0, sr=0.25, seed=3)     # not at THETA
-    per_run, pooled = reports.halves(catalogue.read(str(tmp_path / "r")).runs())
+    per_run, pooled = sections.halves(catalogue.read(str(tmp_path / "r")).runs())
     assert [(r["mixture"], r["seed"], r["large_grains"]) for r in per_run.records()] == [
         ("Dr 6 Sr 0.25", 1, 10), ("Dr 6 Sr 0.25", 2, 10)]
     (i_d,) = [r for r in pooled.records() if r["quantity"] == "I_D"]
@@ -161,7 +162,7 @@ def test_the_halves_of_a_steady_window_and_their_pooled_chi2(tmp_path):
 def test_the_cost_table_sums_wall_time_by_part(tmp_path):
     _write(tmp_path / "r" / "mix.h5")
     _write(tmp_path / "r" / "seed2.h5", seed=2, wall_time=1800.0)
-    t = reports.costs(catalogue.read(str(tmp_path / "r")))
+    t = sections.costs(catalogue.read(str(tmp_path / "r")))
     parts = {r["part"]: (r["results"], r["core_hours"]) for r in t.records()}
     assert parts == {"profiles: each scene's campaign run": (1, pytest.approx(600 / 3600)),
                      "replicas: further seeds of a scene (docs/benchmark.md)":
@@ -188,7 +189,7 @@ def test_the_kernel_width_spread_leaves_out_the_widths_that_reach_the_bed():
     (Measured(1.20, 0.15), Measured(1.6, 0.05), True),       # within 2 sigma
     (Measured(0.90, 0.02), Measured(1.05, 0.05), False)])    # I itself is closer to 1
 def test_claim_vii_collapses_where_I_D_is_near_the_mono_I_and_nearer_than_I(i_d, i, holds):
-    assert reports.collapses(i_d, i) == holds
+    assert sections.collapses(i_d, i) == holds
 
 
 def test_the_points_of_the_law_across_heights_are_the_steady_runs_summaries(tmp_path):
@@ -204,7 +205,7 @@ def test_the_points_of_the_law_across_heights_are_the_steady_runs_summaries(tmp_
 
 def test_the_replica_tables_of_two_seeds_of_a_scene(tmp_path):
     from lib.physics import errors
-    from lib.study import replicareports
+    from lib.reports import replicareports
     for seed in (1, 2):
         _write(tmp_path / "r" / f"s{seed}.h5", seed=seed)
     runs = catalogue.read(str(tmp_path / "r")).runs()
@@ -240,7 +241,7 @@ def law_missing_b():
 
 
 def test_a_campaign_law_that_misses_the_b_target_and_the_jobs_left_to_meet_it():
-    from lib.study import lawreports
+    from lib.reports import lawreports
     pts, fits, costs, left = law_missing_b()
     t = lawreports.campaign_laws(pts, fits, costs, left)
     (r,) = t.records()                                   # the campaign's method only

@@ -1,5 +1,4 @@
 """The study over many runs: what each result is and how it is used (aggregation, the
-friction-law methods and the laws they measure (catalogue, frictionmethods, laws), replicas,
-benchmarks) and the tables it writes, as data the docs render (datatable, reports, consistent,
-lawreports, replicareports). Imports lib.physics and
+friction-law methods and the laws they measure (catalogue, frictionmethods, laws), the two
+plans of a law's first round (startplans), replicas, benchmarks). Imports lib.physics and
 lib.run."""

@@ -1,4 +1,4 @@
-"""The friction-law tables of docs/study.md as data (lib.study.datatable): the methods compared
+"""The friction-law tables of docs/study.md as data (lib.reports.datatable): the methods compared
 per mixture (their fits, marginal cost, agreement with the slow ramp and with the steady runs,
 the campaign's choice, lib.study.frictionmethods.choose) and every mixture's law by the
 campaign's method against the targets. analysis/method_tables.py renders them.
@@ -12,12 +12,14 @@ core-minutes where a column says so; z in combined standard errors.
 from __future__ import annotations
 
 import math
+import os
 
+from lib.campaigns import batch
 from lib.physics import params
-from lib.study import frictionmethods, laws
-from lib.study.datatable import Column as C, Measured, Table
+from lib.study import cost, frictionmethods, laws
+from lib.reports.datatable import Column as C, Measured, Table
 
-__all__ = ["method_rows", "to_target", "slopes_of", "methods", "campaign_laws"]
+__all__ = ["method_rows", "to_target", "slopes_of", "methods", "campaign_laws", "targets_left"]
 
 
 def slopes_of(pts, key, method):
@@ -118,3 +120,22 @@ def campaign_laws(pts, fits, costs, left=None):
                   C("phi_meets"), C("b_meets"), C("work_min", ".0f"), C("jobs_left"),
                   C("left_min", ".0f")), rows,
                  dict(missing=missing, todo_jobs=len(todo), todo_hours=sum(todo) / 3600))
+
+
+def targets_left(cat, folder, table):
+    """{mixture key: [work in core-seconds, at most, of each job not run yet]} of what brings
+    each law of the campaign ``table``'s sources in the results ``folder`` (its catalogue ``cat``,
+    lib.study.catalogue) to the targets (lib.study.laws.target_plan; a job has run when its
+    result is in the folder)."""
+    sources = []
+    for path in batch.table_sources(table, folder):
+        try:
+            e = cat.by_name(os.path.basename(path))
+        except KeyError:
+            continue                    # not finished
+        if e.steady:
+            sources.append((path, e.attrs))
+    plan = laws.target_plan(sources, cat, batch.result_name)
+    return {key: [cost.job_cost(batch.job_params(batch.table_row(j.params)))[2] for j in jobs
+                  if not os.path.exists(os.path.join(folder, j.out))]
+            for key, jobs in plan.items()}

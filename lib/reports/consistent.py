@@ -1,5 +1,5 @@
 """The consistent fields (lib.physics.cg) and the law across heights as data
-(lib.study.datatable): per result, how closely the load follows the weight of the centres, how
+(lib.reports.datatable): per result, how closely the load follows the weight of the centres, how
 ⟨I_D⟩ and the balance move with the kernel width, the paper's claims (iii), (iv) and (vii)
 re-stated on these fields, and the points the law across heights is fitted to
 (lib.physics.locality). analysis/locality_tables.py renders them.
@@ -17,8 +17,8 @@ import numpy as np
 
 from lib.physics import cg, claims, locality, params, rheology
 from lib.run import summary
-from lib.study import reports
-from lib.study.datatable import Column as C, Measured, Table
+from lib.reports import sections
+from lib.reports.datatable import Column as C, Measured, Table
 
 __all__ = ["WIDTHS", "consistent_runs", "balance", "balances", "widths", "spread", "claims_of",
            "points"]
@@ -119,8 +119,8 @@ def spread(table):
 def claims_of(runs, theta=params.THETA0):
     """Claims (iii), (iv) and (vii) of the paper re-stated with the consistent fields, from the
     consistent results of ``runs`` at ``theta`` (deg), per mixture and height H (d_s) the one
-    averaged over the most samples: a list of lib.study.reports.Claim whose values and
-    verdicts (lib.study.reports.verdict) are keyed by flow ((Dr, Sr), H), empty without such
+    averaged over the most samples: a list of lib.reports.sections.Claim whose values and
+    verdicts (lib.reports.sections.verdict) are keyed by flow ((Dr, Sr), H), empty without such
     a result.
 
     (iii) (w, least, largest) solid fraction of the centres over the central part on a kernel
@@ -129,7 +129,7 @@ def claims_of(runs, theta=params.THETA0):
     sum tau / sum P, tan theta) (lib.physics.claims.weight_balance): holds within 1 % in
     every central bin and with the stress ratio within 2 % of tan theta; (vii) (I_D / I_mono,
     I / I_mono) at equal pressure, against the quasi-monodisperse layer of the same height,
-    both on the consistent fields: holds where lib.study.reports.collapses; its
+    both on the consistent fields: holds where lib.reports.sections.collapses; its
     ``extra['mono']`` lists the heights that have the mono layer."""
     at = {}
     for r in (e.run for e in consistent_runs(runs)):
@@ -156,13 +156,13 @@ def claims_of(runs, theta=params.THETA0):
             c = rheology.collapse(r.profiles, key[0], mono[H].profiles)
             col[key, H] = (Measured(c.I_D_ratio, c.I_D_ratio_err),
                            Measured(c.I_ratio, c.I_ratio_err))
-    claim = lambda name, values, holds, **extra: reports.Claim(  # noqa: E731
-        name, values, holds, reports.verdict(holds), extra)
+    claim = lambda name, values, holds, **extra: sections.Claim(  # noqa: E731
+        name, values, holds, sections.verdict(holds), extra)
     return [claim("iii", dens, {k: abs(lo - 0.8) <= 0.05 and abs(hi - 0.8) <= 0.05
                                 for k, (_, lo, hi) in dens.items()}),
             claim("iv", wb, {k: v[0] <= 0.01 and abs(v[1] / v[2] - 1) < 0.02
                              for k, v in wb.items()}),
-            claim("vii", col, {k: reports.collapses(*v) for k, v in col.items()},
+            claim("vii", col, {k: sections.collapses(*v) for k, v in col.items()},
                   mono=sorted(mono))]
 
 

@@ -1,4 +1,4 @@
-"""The tables of docs/study.md as data (lib.study.datatable): which runs each table holds and
+"""The tables of docs/study.md as data (lib.reports.datatable): which runs each table holds and
 the numbers it shows, computed from the study's catalogue entries (lib.study.catalogue) and
 the friction-law fits (lib.study.laws.fit_groups); analysis/study_docs.py only renders them.
 
@@ -18,7 +18,7 @@ import numpy as np
 from lib.physics import claims, errors, params, rheology
 from lib.run import runfiles, summary
 from lib.study import benchmark, cost, frictionmethods, replicas
-from lib.study.datatable import Column as C, Measured, Table
+from lib.reports.datatable import Column as C, Measured, Table
 
 __all__ = ["THETA", "PAPER_DR", "PAPER_SR", "PAPER_L", "PAPER_TARGET_CORE_HOURS", "PAPER_PARTS",
            "HALVES", "POINT_QUANTITIES", "UNSTEADY_WINDOW", "start_of", "z_score", "measured",

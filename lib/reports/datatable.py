@@ -1,6 +1,6 @@
 """A generated table as data: named columns, rows of typed cells, a few summary numbers.
 
-The study's tables (lib.study.reports) are computed as :class:`Table` values; analysis/ renders
+The study's tables (lib.reports.sections) are computed as :class:`Table` values; analysis/ renders
 them as markdown and writes the long ones as CSV (:func:`write_csv`). A cell is one of
 
 - a :class:`Measured` number (a value with its standard error, in the column's units),

@@ -1,4 +1,4 @@
-"""The replica tables of docs/benchmark.md as data (lib.study.datatable): the seed-to-seed
+"""The replica tables of docs/benchmark.md as data (lib.reports.datatable): the seed-to-seed
 scatter of the committed replicas against their stated errors (lib.study.replicas), per
 replica its window, widening and bed, the error model (lib.physics.errors) fitted to them and
 tested out of sample. Each function takes the chute runs' entries of the study's catalogue
@@ -18,7 +18,7 @@ from lib.physics import errors, params, stats
 from lib.physics import scene as scene_lib
 from lib.run import summary
 from lib.study import replicas
-from lib.study.datatable import Column as C, Measured, Table
+from lib.reports.datatable import Column as C, Measured, Table
 
 __all__ = ["CROSSVAL_QUANTITIES", "scenes", "replica_scenes", "scatter", "error_model",
            "crossval", "blocking_growth", "diagnostics"]
