@@ -1044,7 +1044,18 @@ def test_reproduce_slurm_runs_the_whole_study_in_rounds_as_the_local_path(cluste
     assert any(n.endswith("-extended.h5") for n in names)
     resumed = [n for n in names if "resumed from" in (out / "logs" / (n[:-3] + ".log")).read_text()]
     differ = [n for n in names if same_results(out / n, ref / n)]
-    assert set(differ) <= set(resumed), (differ, resumed)
+    # a resumed run may differ in its last digits, and so then may every run started from it
+    start = {}
+    for n in names:
+        with h5py.File(out / n, "r") as f:
+            start[n] = os.path.basename(str(f.attrs.get("init", "")))
+    carried = set(resumed)
+    while True:
+        more = {n for n in names if start[n] in carried} - carried
+        if not more:
+            break
+        carried |= more
+    assert set(differ) <= carried, (differ, resumed)
     print(f"killed the run of table line {killed!r}")
     print(f"reduced study through SLURM: {elapsed:.0f} s, {len(names)} results, "
           f"{len(slurm.planning_jobs(slurm.read_record(str(out))))} planning jobs; resumed "
@@ -1100,3 +1111,11 @@ def test_estimate_study_gives_the_plan_the_replay_and_the_target():
     assert all(" on  64 cores: " in ln for ln in lines[:3])
     assert lines[3].startswith("critical chain (work): profile ")
     assert lines[-1].startswith("target: <= 1 h wall on 64 cores and <= 10 core-h")
+
+
+def test_two_submissions_within_one_second_get_their_own_stamps():
+    # a planning job submits several arrays at once: each needs its own jobs table
+    from lib.campaigns import slurmqueue
+    stamps = [slurmqueue.stamp() for _ in range(50)]
+    assert len(set(stamps)) == len(stamps)
+    assert all(s.endswith(f"Z-{os.getpid()}") for s in stamps)

@@ -142,8 +142,13 @@ def write_json(path, obj):
     os.replace(tmp, path)
 
 def stamp():
-    """A submission's time stamp (UTC, to the second), part of its file names."""
-    return time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
+    """A submission's stamp, part of its file names (its jobs table, its scripts): the UTC time
+    to the microsecond and the submitting process. Unique: a planning job submits several
+    arrays within one second, and a stamp to the second made them share one jobs table, the
+    last one written, so that a requeued task ran another submission's row."""
+    now = time.time()
+    return (time.strftime("%Y%m%dT%H%M%S", time.gmtime(now))
+            + f".{int(now % 1 * 1e6):06d}Z-{os.getpid()}")
 
 #: the record of a campaign directory's submissions: DIR/slurm/campaign.json
 RECORD = os.path.join("slurm", "campaign.json")
