@@ -146,9 +146,13 @@ def stamp():
     to the microsecond and the submitting process. Unique: a planning job submits several
     arrays within one second, and a stamp to the second made them share one jobs table, the
     last one written, so that a requeued task ran another submission's row."""
-    now = time.time()
-    return (time.strftime("%Y%m%dT%H%M%S", time.gmtime(now))
-            + f".{int(now % 1 * 1e6):06d}Z-{os.getpid()}")
+    us = max(int(time.time() * 1e6), _last_stamp_us[0] + 1)    # never twice in a process
+    _last_stamp_us[0] = us
+    return (time.strftime("%Y%m%dT%H%M%S", time.gmtime(us // 1_000_000))
+            + f".{us % 1_000_000:06d}Z-{os.getpid()}")
+
+
+_last_stamp_us = [0]
 
 #: the record of a campaign directory's submissions: DIR/slurm/campaign.json
 RECORD = os.path.join("slurm", "campaign.json")
