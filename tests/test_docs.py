@@ -39,6 +39,16 @@ def test_readme_is_short_and_starts_with_the_two_commands():
     assert "./run_main" in top and "./run_tests" in top
 
 
+def test_the_main_job_refuses_a_bad_parameter_in_one_line_before_any_work(tmp_path):
+    # the README's first command: its parameters are read by lib before YADE starts
+    r = subprocess.run([os.path.join(ROOT, "run_main"), "Dr=0", f"out={tmp_path}/x.h5"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode != 0
+    assert r.stderr.strip().splitlines()[-1] == (
+        "run_main: refused: Dr=0.0 is outside [1, 10] (size ratio d_l/d_s)")
+    assert not os.listdir(tmp_path)
+
+
 def test_readme_holds_no_results():
     # results live in docs/study.md (generated) and docs/benchmark.md: no measured value with an
     # error bar is copied by hand into the README
