@@ -314,15 +314,15 @@ def study_lines(folder, cores=(16, 64, 256), rate=None, cat=None, from_deposit=N
             out.append(f"{measure:4s} on {n:3d} cores: {r['wall'] / 3600:.2f} h wall, critical "
                        f"path {r['critical'] / 3600:.2f} h, {r['core_h']:.1f} core-h "
                        f"({r['jobs']} runs; {labels[measure]})")
+    def steps(chain):
+        """A critical chain [(job, s)] as text: each run's role, mixture, slope, t0 and minutes."""
+        return " -> ".join(
+            (f"{by[j].role} {params.mixture_name(*by[j].mixture)} {by[j].theta:g} deg, "
+             f"{by[j].t_reached:.0f} t0" if j in by else j) + f", {s / 60:.0f} min"
+            for j, s in chain)
+
     for measure in ("work", "wall"):
-        chain = res[measure, cores[0]]["chain"]
-        steps = []
-        for j, s in chain:
-            e = by.get(j)
-            what = (f"{e.role} {params.mixture_name(*e.mixture)} {e.theta:g} deg, "
-                    f"{e.t_reached:.0f} t0" if e else j)
-            steps.append(f"{what}, {s / 60:.0f} min")
-        out.append(f"critical chain ({measure}): " + " -> ".join(steps))
+        out.append(f"critical chain ({measure}): " + steps(res[measure, cores[0]]["chain"]))
     r = res.get(("work", TARGET_CORES)) or study_estimate(cat, TARGET_CORES, "work", rate)
     w = res.get(("wall", TARGET_CORES)) or study_estimate(cat, TARGET_CORES, "wall", rate)
     t0 = sum(by[j].t_reached for j, _ in r["chain"] if j in by)
@@ -335,11 +335,9 @@ def study_lines(folder, cores=(16, 64, 256), rate=None, cat=None, from_deposit=N
                f"cores shortens")
     if from_deposit is not None:
         ind = study_estimate(cat, TARGET_CORES, "work", rate, from_deposit)
-        steps = [f"{by[j].role} {params.mixture_name(*by[j].mixture)} {by[j].theta:g} deg, "
-                 f"{c / 60:.0f} min" if j in by else j for j, c in ind["chain"]]
         out.append(f"independent starts (first-round law points from the deposit, "
                    f"{from_deposit:.2f}x their work after the profile row): on {TARGET_CORES} "
                    f"cores {ind['wall'] / 3600:.2f} h wall, critical path "
                    f"{ind['critical'] / 3600:.2f} h ({r['critical'] / ind['critical']:.2f}x "
-                   f"shorter), {ind['core_h']:.1f} core-h; critical chain: " + " -> ".join(steps))
+                   f"shorter), {ind['core_h']:.1f} core-h; critical chain: " + steps(ind["chain"]))
     return out
