@@ -38,16 +38,19 @@ class Plan:
     """One plan's law and critical path. ``fit``: the lib.study.laws.fit_groups row (phi,
     phi_err, b, b_err, chi2, dof, n), None if unfittable; ``names``: the results its points
     come from, the profile row first, ``thetas`` (deg) and ``works`` (core-s) theirs in the
-    same order; ``path_t0``: t0 simulated on the critical path; ``path_work``: core-s on it;
-    ``work``: core-s of all its runs."""
+    same order; ``path_t0``: t0 simulated on the critical path; ``path_work``: core-s on it."""
 
     fit: dict | None
     names: tuple
     path_t0: float
     path_work: float
-    work: float
     thetas: tuple = ()
     works: tuple = ()
+
+    @property
+    def work(self) -> float:
+        """core-s of all its runs."""
+        return sum(self.works)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -101,8 +104,7 @@ def _plan(row, points_of, runs, after_row):
         path_t0, path_w = max(row.t_reached, slowest_t), max(row.work, slowest_w)
     every = [row, *runs]
     return Plan(fit=fits[0] if fits else None, names=tuple(e.name for e in every),
-                path_t0=path_t0, path_work=path_w, work=sum(e.work for e in every),
-                thetas=tuple(e.theta for e in every), works=tuple(e.work for e in every))
+                path_t0=path_t0, path_work=path_w, thetas=tuple(e.theta for e in every), works=tuple(e.work for e in every))
 
 
 def compare(paper, independent, mixture, points_of=None):
