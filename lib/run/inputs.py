@@ -85,26 +85,26 @@ def _wrong_kind(path, kind, want):
     return BadInput(path, f"a {kind} file, not a {want}")
 
 
+def _read(path, kind, what, reader):
+    """``reader(path)`` if ``path`` is a result of ``kind`` (:func:`kind_of`), else BadInput
+    saying why it is not a readable ``what``."""
+    found = kind_of(path)
+    if found != kind:
+        raise _wrong_kind(path, found, what)
+    try:
+        return reader(path)
+    except h5schema.Unreadable as err:
+        raise BadInput(path, f"not a readable {what}: {err.reason}") from None
+
+
 def read_run(path) -> h5schema.Run:
     """h5schema.read_run, or BadInput saying why ``path`` is not a readable chute result."""
-    kind = kind_of(path)
-    if kind != "chute run":
-        raise _wrong_kind(path, kind, "chute result")
-    try:
-        return h5schema.read_run(path)
-    except h5schema.Unreadable as err:
-        raise BadInput(path, f"not a readable chute result: {err.reason}") from None
+    return _read(path, "chute run", "chute result", h5schema.read_run)
 
 
 def read_ramp(path):
     """h5schema.read_ramp, or BadInput saying why ``path`` is not a readable theta-ramp result."""
-    kind = kind_of(path)
-    if kind != "theta ramp":
-        raise _wrong_kind(path, kind, "theta-ramp result")
-    try:
-        return h5schema.read_ramp(path)
-    except h5schema.Unreadable as err:
-        raise BadInput(path, f"not a readable theta-ramp result: {err.reason}") from None
+    return _read(path, "theta ramp", "theta-ramp result", h5schema.read_ramp)
 
 
 def report(script, err: BadInput):
