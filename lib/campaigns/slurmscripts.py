@@ -120,11 +120,14 @@ def choose_time(cost_s, lead_s, margin=1.25, site_max_s=None):
     s = math.ceil((margin * cost_s + lead_s + 300) / 300) * 300
     return min(s, site_max_s) if site_max_s else s
 
-def _sbatch_header(job_name, output, time_s, partition, extra, more=(), cpus=1):
+def _sbatch_header(job_name, output, time_s, partition, extra, more=(), cpus=1, dependency=None):
+    """The #SBATCH lines of a one-node job: ``dependency`` (e.g. 'afterok:12') if any, then
+    ``more``, the partition and the site's ``extra`` options."""
+    dep = [f"#SBATCH --dependency={dependency}"] if dependency else []
     lines = ["#!/bin/bash", f"#SBATCH --job-name={job_name}", "#SBATCH --nodes=1",
              "#SBATCH --ntasks=1", f"#SBATCH --cpus-per-task={cpus}",
              f"#SBATCH --time={format_time(time_s)}", f"#SBATCH --output={output}",
-             "#SBATCH --open-mode=append", *more]
+             "#SBATCH --open-mode=append", *dep, *more]
     if partition:
         lines.append(f"#SBATCH --partition={partition}")
     lines += [f"#SBATCH {arg}" for arg in extra]
@@ -326,11 +329,9 @@ def ramp_script(*, root, out, source, dependency, time_s, options, partition=Non
     _check_extra(extra)
     _check_setup(setup)
     q = shlex.quote
-    more = [f"#SBATCH --dependency={dependency}"] if dependency else []
-    more.append("#SBATCH --kill-on-invalid-dep=yes")
     stem = source[:-3]
     head = _sbatch_header(f"ramp:{stem}", f"{out}/logs/slurm-ramp-%j.out", time_s, partition,
-                          extra, more)
+                          extra, ["#SBATCH --kill-on-invalid-dep=yes"], dependency=dependency)
     body = f"""
 # The theta ramp from {source}, once its run has completed (afterok). campaigns/run --slurm.
 mkdir -p {q(out + '/slurm/tasks')}
@@ -350,9 +351,8 @@ def final_script(*, root, out, dependency, time_s, theta, partition=None, extra=
     _check_extra(extra)
     _check_setup(setup)
     q = shlex.quote
-    more = [f"#SBATCH --dependency={dependency}"] if dependency else []
     head = _sbatch_header(f"figures:{os.path.basename(out)}", f"{out}/logs/slurm-final-%j.out",
-                          time_s, partition, extra, more)
+                          time_s, partition, extra, dependency=dependency)
     body = f"""
 # Aggregation and figures after every job of the campaign (afterany). campaigns/run --slurm.
 mkdir -p {q(out + '/slurm/tasks')}
@@ -376,9 +376,8 @@ def round_script(*, root, out, command, dependency, time_s=600, partition=None, 
     _check_extra(extra)
     _check_setup(setup)
     q = shlex.quote
-    more = [f"#SBATCH --dependency={dependency}"] if dependency else []
     head = _sbatch_header(f"plan:{os.path.basename(out)}", f"{out}/logs/slurm-plan-%j.out",
-                          time_s, partition, extra, more)
+                          time_s, partition, extra, dependency=dependency)
     rec = q(out + "/slurm/tasks") + '/plan-"${SLURM_JOB_ID:-}".exit'
     body = f"""
 # Plans the study's next round from the results so far and submits it (campaigns/friction
