@@ -219,12 +219,13 @@ def say(text, error=False):
     print(text, file=sys.stderr if error else sys.stdout, flush=True)
 
 
-def run_queue(todo, kept_failed, replan, directory, slots, deadline=None, rate=cost.RATE):
+def run_queue(todo, kept_failed, replan, directory, slots, deadline=None, rate=cost.RATE,
+              tool=TOOL):
     """Run the jobs ``todo`` on ``slots`` cores (lib.campaigns.jobqueue.Queue, each job by
     :class:`Processes`), ``replan(started)`` after each; within a sitting up to ``deadline``
     (epoch s, or None) at ``rate`` particle-steps/s. Exit status: 0, 1 if a job failed in this
     call, 4 if interrupted (Ctrl-C or SIGTERM: the running jobs are stopped, chute runs
-    checkpoint)."""
+    checkpoint). ``tool`` names the command in its messages."""
     until = time.strftime("%H:%M", time.localtime(deadline)) if deadline is not None else ""
     with tempfile.TemporaryDirectory() as tmp:
         procs = Processes(directory, tmp, deadline, rate)
@@ -237,7 +238,7 @@ def run_queue(todo, kept_failed, replan, directory, slots, deadline=None, rate=c
             with driver.sigterm_as_interrupt():
                 queue.run(on_end=procs.on_end)
         except KeyboardInterrupt:   # Ctrl-C or SIGTERM: every job stops, chute runs checkpoint
-            print(f"{TOOL}: interrupted: stopping the running jobs (chute runs checkpoint; the "
+            print(f"{tool}: interrupted: stopping the running jobs (chute runs checkpoint; the "
                   f"command again resumes them)", file=sys.stderr, flush=True)
             queue.stop_all()
             return driver.INTERRUPTED

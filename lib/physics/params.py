@@ -52,6 +52,7 @@ ROLES = {
     "law-continued": "a law or below run continued at its slope",
     "extension": "a steady result averaged longer at its slope (detectSteady=0)",
     "ramp": "a theta ramp from a steady state",
+    "stopping": "a step of a staircase down from a steady flow: does the layer stop? (lib.study.stopping)",
 }
 
 

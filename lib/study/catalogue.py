@@ -18,6 +18,8 @@ below          a friction-law run under the start slope, from the start state
 law-continued  a law or below run continued at its slope (not steady by its cap)
 extension      a steady result averaged longer at its slope (detectSteady=0, averaged whole)
 ramp           a theta ramp (the paper's method a, or b)
+stopping       a step of a staircase down from a steady flow, to find where the layer stops
+               (lib.study.stopping); never a law point
 ============== ============================================================================
 
 The rules of the chain read the attributes a run records about its start: ``init`` (the

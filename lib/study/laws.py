@@ -19,7 +19,7 @@ import os
 import numpy as np
 
 from lib.physics import lawfit, params
-from lib.study import cost, frictionmethods, results
+from lib.study import cost, frictionmethods, results, stopping
 
 __all__ = ["FIELDS", "KINDS", "STEADY", "LOST", "TO_TARGETS", "points", "fittable",
            "fit_groups", "target_plan"]
@@ -72,6 +72,10 @@ def points(entries, costs=None, skipped=None):
                     (float(attrs["theta"]), float(attrs.get("wall_time", np.nan)),
                      cost.ramp_cost(params.defaults(attrs), attrs["ramp_rate"],
                                     attrs["ramp_thetaEnd"])))
+            continue
+        if e.role == stopping.ROLE:     # a short staircase step: proof of a flow, no point
+            if skipped is not None:
+                skipped.append((e.path, "a step of a stopping staircase"))
             continue
         if e.usable:
             if skipped is not None:
