@@ -18,10 +18,10 @@ import numpy as np  # noqa: E402
 
 from analysis.markdown import cell, cells, claim_row, pm  # noqa: E402
 from lib.physics import locality, params  # noqa: E402
-from lib.reports import consistent  # noqa: E402
+from lib.reports import consistent, stoppingslopes  # noqa: E402
 
 __all__ = ["WIDTHS", "consistent_runs", "points", "balance_table", "width_table",
-           "locality_table", "figure", "claims_rows"]
+           "locality_table", "stopping_table", "figure", "claims_rows"]
 
 WIDTHS = consistent.WIDTHS
 consistent_runs = consistent.consistent_runs
@@ -194,3 +194,23 @@ def claims_rows(runs, theta=params.THETA0):
                  "needs the quasi-monodisperse layer with the consistent fields at this slope",
                  lambda k, v: f"{name(k)}: {cell(v[0])}, {cell(v[1])}")]
     return "\n".join(lines)
+
+
+def stopping_table(t):
+    """Markdown of lib.reports.stoppingslopes.stopping_slopes ``t``: per layer where it flows
+    and where it stops, against its law's arctan(phi)."""
+    if not len(t):
+        return "No layer of the law across heights has flowed steadily yet."
+    rows = ["| mixture | H (d_s) | L (d_s) | lowest steady flow (°) | stops at (°) "
+            "| still flowing at its cap (°) | arctan φ of its law (°) | verdict |",
+            "|---|---|---|---|---|---|---|---|"]
+    for r in t.records():
+        c = cells(t, r)
+        law = c["arctan_phi"] + (" (all heights)" if r["law_of"] == "all" else "")
+        rows.append(f"| {r['mixture']} | {c['H']} | {c['L']} | {c['flows_at']} | {c['stops_at']} "
+                    f"| {c['slowing_at'] or '–'} | {law} | {r['verdict']} |")
+    s = t.summary
+    rows += ["", f"A stop seen on {s['layers']} of {len(t)} layers; {s['above']} of them stop where "
+                 f"the law of their height still flows (tan θ above φ by more than "
+                 f"{stoppingslopes.Z_ABOVE:g} of φ's errors)."]
+    return "\n".join(rows)

@@ -30,7 +30,7 @@ from analysis import (friction_law, locality_tables, method_tables, paper_figure
 from analysis.markdown import fill, hand_numbers  # noqa: E402
 
 from lib.study import catalogue, cost, csvtable  # noqa: E402
-from lib.reports import consistent, datatable, lawreports, sections  # noqa: E402
+from lib.reports import consistent, datatable, lawreports, sections, stoppingslopes  # noqa: E402
 
 STUDY = os.path.join(ROOT, "docs", "study.md")
 BENCHMARK = os.path.join(ROOT, "docs", "benchmark.md")
@@ -44,6 +44,8 @@ CELL_RESULTS = os.path.join(ROOT, "campaigns", "results", "cell")
 HEIGHTS_RESULTS = os.path.join(ROOT, "campaigns", "results", "heights")
 #: law points started from the deposit (campaigns/independent.table): the plan with independent starts
 INDEPENDENT_RESULTS = os.path.join(ROOT, "campaigns", "results", "independent")
+#: the staircases down from the flows of the law across heights (campaigns/stopping.table)
+STOPPING_RESULTS = os.path.join(ROOT, "campaigns", "results", "stopping")
 THETA = sections.THETA        #: deg, the slope of the profiles and Figs. 2b, 3a
 def load(dirs):
     """The chute runs' entries (lib.study.catalogue.Entry) of the results folders ``dirs``, in
@@ -81,10 +83,11 @@ def _sizes(cat, folder):
 
 
 def blocks(dirs, cell=CELL_RESULTS, heights=HEIGHTS_RESULTS, figure_data=None, csv_tables=None,
-           independent=INDEPENDENT_RESULTS):
+           independent=INDEPENDENT_RESULTS, stops=STOPPING_RESULTS):
     """{(file, block name): markdown} of every generated block, from the results folders
     ``dirs``, the folder of runs in a longer cell ``cell``, that of the law across heights
-    ``heights`` and that of the law points from the deposit ``independent`` (if they exist), each folder read once into the study's catalogue
+    ``heights``, that of the law points from the deposit ``independent`` and that of the
+    stopping staircases ``stops`` (if they exist), each folder read once into the study's catalogue
     (lib.study.catalogue) that every table takes. ``figure_data``, a dict if given, gets what
     the figures made beside the blocks need: the catalogue of ``dirs`` ('catalogue') and the
     points of the law across heights ('locality'). ``csv_tables``, a dict if given, gets
@@ -95,11 +98,12 @@ def blocks(dirs, cell=CELL_RESULTS, heights=HEIGHTS_RESULTS, figure_data=None, c
     height_cat = catalogue.read(heights) if os.path.isdir(heights) else catalogue.Catalogue([])
     ind_cat = (catalogue.read(independent) if os.path.isdir(independent)
                else catalogue.Catalogue([]))
+    stop_cat = catalogue.read(stops) if os.path.isdir(stops) else catalogue.Catalogue([])
     starts = plan_tables.comparisons(cats[0], ind_cat)
     runs, cell_runs, height_runs = cat.runs(), cell_cat.runs(), height_cat.runs()
     height_keys = {e.mixture for e in height_runs}
-    height_pts = locality_tables.points(height_runs + [e for e in runs
-                                                       if e.mixture in height_keys])
+    height_layers = height_runs + [e for e in runs if e.mixture in height_keys]
+    height_pts = locality_tables.points(height_layers)
     if figure_data is not None:
         figure_data.update(catalogue=cat, locality=height_pts)
     costs = {}
@@ -107,7 +111,8 @@ def blocks(dirs, cell=CELL_RESULTS, heights=HEIGHTS_RESULTS, figure_data=None, c
     fits = friction_law.fit_groups(pts)
     steady = paper_figures.steady_runs(cat, THETA)
     folders = ([(dirs[0], cats[0])] + ([(cell, cell_cat)] if cell_runs else [])
-               + ([(heights, height_cat)] if height_runs else []))
+               + ([(heights, height_cat)] if height_runs else [])
+               + ([(stops, stop_cat)] if stop_cat.runs() else []))
     halves = sections.halves(runs)
     csvs = {"few_large.csv": halves[0], "balance.csv": consistent.balances(height_runs),
             "widths.csv": consistent.widths(height_runs)}
@@ -136,6 +141,8 @@ def blocks(dirs, cell=CELL_RESULTS, heights=HEIGHTS_RESULTS, figure_data=None, c
         (STUDY, "balance"): locality_tables.balance_table(csvs["balance.csv"], "balance.csv"),
         (STUDY, "widths"): locality_tables.width_table(csvs["widths.csv"], "widths.csv"),
         (STUDY, "locality"): locality_tables.locality_table(height_pts),
+        (STUDY, "stopping"): locality_tables.stopping_table(stoppingslopes.stopping_slopes(
+            stop_cat.runs() + height_layers, height_pts)),
         (STUDY, "consistent-claims"): locality_tables.claims_rows(height_runs, THETA),
         (CLUSTER, "paper-estimate"): estimate_block(),
         (CLUSTER, "study-estimate"): plan_tables.study_estimate_block(cats[0], starts, dirs[0]),

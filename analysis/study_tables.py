@@ -211,7 +211,8 @@ def cell_table(cell_runs, steady):
         layers = ([f"{c['small']} / {c['mixed']} / {c['large']}", c["three_layers"],
                    f"{c['D_bed']} → {c['D_top']}"] if r["small"] is not None else ["–"] * 3)
         z = "–" if r["z"] is None else ", ".join(f"{x:+.1f}σ" for x in r["z"])
-        lines.append(_row(c["mixture"], c["L"], c["large_grains"], c["state"],
+        length = c["L"] + ("" if r["run"] in ("profile", "") else f", {r['run']}")
+        lines.append(_row(c["mixture"], length, c["large_grains"], c["state"],
                           f"{c['t_steady']} / {c['t_end']}", *layers, c["I_D"], c["D_central"],
                           c["y_large"], z))
     return "\n".join(lines)

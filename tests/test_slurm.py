@@ -1099,6 +1099,14 @@ def test_study_graph_waits_for_starts_and_rounds_and_replays_on_n_cores():
     assert one["wall"] == pytest.approx(330 + 2 * estimate.ROUND_S)    # one after another
     work = estimate.study_estimate(es, 64, "work")
     assert work["core_h"] == pytest.approx(165 / 3600)
+    # the run below with the first round: after its start only, and the round after it too
+    costs, after = estimate.study_graph(es, below_first=True)
+    ext = "plan: Dr 2 Sr 0.5 extensions"
+    assert after["b16"] == ["p"] and plan1 not in costs
+    assert sorted(after[ext]) == ["b16", "c21", "l19", "l21"]
+    early = estimate.study_estimate(es, 64, below_first=True)
+    assert early["critical"] == pytest.approx(100 + 80 + 40 + 30 + 20)   # b16 and a round off it
+    assert early["core_h"] == pytest.approx(r["core_h"])
 
 
 def test_estimate_study_gives_the_plan_the_replay_and_the_target():

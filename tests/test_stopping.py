@@ -143,3 +143,27 @@ def test_the_committed_table_plans_from_its_results(monkeypatch):
     todo, kept = lawrounds.pending(planned, folder)
     assert len(planned) >= len(starts)        # every staircase has at least its first step
     assert out.stdout.splitlines() == lawrounds.plan_lines(planned, todo, kept)
+
+
+def _law_points(phi, b, H=20.0, key=(4.0, 0.75)):
+    from lib.physics import locality
+    return [locality.Point(key=key, H=H, theta=th, I_D=i, I_D_err=0.001, mu=phi + b * i,
+                           mu_err=0.001) for th, i in ((17.0, 0.04), (19.0, 0.08))]
+
+
+@pytest.mark.parametrize("phi, verdict", [(0.25, "stops where the law flows"),
+                                          (0.30, "stops where the law stops"),
+                                          (math.tan(math.radians(15.0)), "at the law's stop")])
+def test_a_stop_is_judged_against_the_arctan_of_its_law(phi, verdict):
+    from lib.reports import stoppingslopes
+    es = [_entry("p17", 17.0), _entry("s16", 16.0, init="p17.h5", role="stopping"),
+          _entry("s15", 15.0, "stopped", init="s16.h5", role="stopping")]
+    t = stoppingslopes.stopping_slopes(es, _law_points(phi, 1.0))
+    (r,) = t.records()
+    assert (r["flows_at"], r["stops_at"], r["verdict"], r["law_of"]) == (16.0, 15.0, verdict, "H")
+    assert r["arctan_phi"].value == pytest.approx(math.degrees(math.atan(phi)))
+    assert t.summary == {"layers": 1, "above": int(verdict == "stops where the law flows")}
+    # a layer whose mixture has no law is not a row; one without a stop says so
+    assert not stoppingslopes.stopping_slopes(es, _law_points(phi, 1.0, key=(1.0, 0.0))).rows
+    (r,) = stoppingslopes.stopping_slopes(es[:2], _law_points(phi, 1.0)).records()
+    assert r["verdict"] == "no stop seen" and r["stops_at"] is None

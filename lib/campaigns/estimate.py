@@ -212,7 +212,7 @@ ROUND_S = 30.0
 PLAN_ROLES = ("profile", "replica", "continued", "law", "law-continued", "below", "extension")
 
 
-def study_graph(entries, measure="wall", rate=None, from_deposit=None):
+def study_graph(entries, measure="wall", rate=None, from_deposit=None, below_first=False):
     """({job: s}, {job: [jobs it waits for]}) of the plan that is run, from catalogue
     ``entries`` (lib.study.catalogue) of the roles PLAN_ROLES.
 
@@ -220,7 +220,9 @@ def study_graph(entries, measure="wall", rate=None, from_deposit=None):
     independent starts (lib.study.startplans): each law run of a mixture's first round (role
     'law', started from its profile row) starts from the deposit instead, at once, and costs
     f times what it cost after the profile row (the measured ratio,
-    lib.study.startplans.work_factor).
+    lib.study.startplans.work_factor). ``below_first``: a mixture's first run below starts
+    with its law runs, from its start state, instead of after the round that finds the law
+    short (every law that has one needed it: the plan then pays it before knowing).
 
     ``measure``: 'wall' each result's measured wall time (its ``wall_time`` attribute, s);
     'work' its work by the cost model at the time it reached (Entry.work, the calibrated rate
@@ -261,16 +263,19 @@ def study_graph(entries, measure="wall", rate=None, from_deposit=None):
         tag = params.mixture_name(*mix)
         prev = laws
         for k, b in enumerate(below):
-            key = f"plan: {tag} round {k + 1}"
-            costs[key], after[key] = ROUND_S, list(prev)
-            after[b.name].append(key)
+            if below_first and k == 0:      # with the law runs: what follows waits for all
+                prev = list(prev) + [b.name]
+            else:
+                key = f"plan: {tag} round {k + 1}"
+                costs[key], after[key] = ROUND_S, list(prev)
+                after[b.name].append(key)
             if k == 0 and ext:
                 key = f"plan: {tag} extensions"
-                costs[key], after[key] = ROUND_S, [b.name]
+                costs[key], after[key] = ROUND_S, list(prev) if below_first else [b.name]
                 for x in ext:
                     after[x].append(key)
                 prev = ext
-            else:
+            elif not (below_first and k == 0):
                 prev = [b.name]
         if ext and not below:
             key = f"plan: {tag} extensions"
@@ -280,12 +285,13 @@ def study_graph(entries, measure="wall", rate=None, from_deposit=None):
     return costs, after
 
 
-def study_estimate(entries, cores, measure="wall", rate=None, from_deposit=None):
+def study_estimate(entries, cores, measure="wall", rate=None, from_deposit=None,
+                   below_first=False):
     """{'wall', 'critical', 'core_h', 'chain', 'jobs'} of the plan (:func:`study_graph`, with
     independent starts if ``from_deposit``) on ``cores`` cores: wall time and critical path
     (s), core-hours (the planning jobs left out), the critical chain [(job, s)] first to
     last, the number of runs."""
-    costs, after = study_graph(entries, measure, rate, from_deposit)
+    costs, after = study_graph(entries, measure, rate, from_deposit, below_first)
     wall, critical = wall_time(costs, after, cores)
     chain = critical_chain(costs, after)
     runs = {k: c for k, c in costs.items() if not k.startswith("plan: ")}
@@ -340,4 +346,10 @@ def study_lines(folder, cores=(16, 64, 256), rate=None, cat=None, from_deposit=N
                    f"cores {ind['wall'] / 3600:.2f} h wall, critical path "
                    f"{ind['critical'] / 3600:.2f} h ({r['critical'] / ind['critical']:.2f}x "
                    f"shorter), {ind['core_h']:.1f} core-h; critical chain: " + steps(ind["chain"]))
+        both = study_estimate(cat, TARGET_CORES, "work", rate, from_deposit, below_first=True)
+        out.append(f"independent starts and each run below with the first round: on "
+                   f"{TARGET_CORES} cores {both['wall'] / 3600:.2f} h wall, critical path "
+                   f"{both['critical'] / 3600:.2f} h ({r['critical'] / both['critical']:.2f}x "
+                   f"shorter), {both['core_h']:.1f} core-h; critical chain: "
+                   + steps(both["chain"]))
     return out

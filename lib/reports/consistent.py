@@ -17,6 +17,7 @@ import numpy as np
 
 from lib.physics import cg, claims, locality, params, rheology
 from lib.run import summary
+from lib.study import stopping
 from lib.reports import sections
 from lib.reports.datatable import Column as C, Measured, Table
 
@@ -172,7 +173,7 @@ def points(runs):
     centres' weight): what the law across heights is fitted to."""
     out = []
     for e in runs:
-        if not e.steady:
+        if not e.steady or e.role == stopping.ROLE:     # a staircase step is no law point
             continue
         r, a, s = e.run, e.attrs, summary.of(e.run)
         out.append(locality.Point(key=params.mixture_key(a["Dr"], a["Sr"]), H=float(a["H"]),

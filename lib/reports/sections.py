@@ -451,23 +451,30 @@ def cell(cell_runs, steady):
     large grains, state, steady from / end (t0), the layers of claims (i) and (ii)
     (lib.physics.claims.layers: thicknesses in d_s, three present, D at the bed and the top)
     and <I_D>, central D, y_large (d_s); for a steady longer cell beside a paper's run, its z
-    against it (:data:`STATE`; None otherwise)."""
+    against it (:data:`STATE`; None otherwise). ``run`` names each row's role: the paper's
+    'profile' run first, then the longer cell's runs, a continuation after the run it
+    continues."""
     rows = []
-    for e in sorted(cell_runs, key=lambda e: (e.mixture, e.L)):
-        run, key = e.run, e.mixture
+    by_key = {}
+    for e in cell_runs:
+        by_key.setdefault(e.mixture, []).append(e)
+    for key in sorted(by_key):
         ref = steady.get(key)               # a profile run, a measured steady flow
-        for r, usable in ([(ref, True)] if ref is not None else []) + [(run, e.steady)]:
+        mine = sorted(by_key[key], key=lambda e: (e.L, e.role == "continued", e.name))
+        for r, usable, role in ([(ref, True, "profile")] if ref is not None else []) + [
+                (e.run, e.steady, e.role) for e in mine]:
             a, s = r.attrs, summary.of(r)
             lay = claims.layers(r.profiles, key[0]) if r.profiles is not None else None
             z = None
-            if r is run and ref is not None and usable:
+            if r is not ref and ref is not None and usable:
                 z = tuple(z_score(s, summary.of(ref), q) for q in STATE)
-            rows.append((params.mixture_name(*key), float(a["L"]), _count(a.get("N_l", math.nan)),
+            rows.append((params.mixture_name(*key), float(a["L"]), role,
+                         _count(a.get("N_l", math.nan)),
                          a["steady"], float(a.get("t_steady", math.nan)), float(a["t_reached"]))
                         + ((lay.small, lay.mixed, lay.large, lay.three_layers, lay.D_bed,
                             lay.D_top) if lay else (None,) * 6)
                         + tuple(measured(s, q) for q in STATE) + (z,))
-    return Table((C("mixture"), C("L"), C("large_grains"), C("state"), C("t_steady", ".0f"),
+    return Table((C("mixture"), C("L"), C("run"), C("large_grains"), C("state"), C("t_steady", ".0f"),
                   C("t_end", ".0f"), C("small", ".0f"), C("mixed", ".0f"), C("large", ".0f"),
                   C("three_layers"), C("D_bed", ".2f"), C("D_top", ".2f"), C("I_D"),
                   C("D_central"), C("y_large"), C("z", "+.1f")), rows)
