@@ -1107,6 +1107,22 @@ def test_study_graph_waits_for_starts_and_rounds_and_replays_on_n_cores():
     early = estimate.study_estimate(es, 64, below_first=True)
     assert early["critical"] == pytest.approx(100 + 80 + 40 + 30 + 20)   # b16 and a round off it
     assert early["core_h"] == pytest.approx(r["core_h"])
+    # the extension as two parts side by side, each after what it waited for; without a
+    # correlation time (these entries have no run) a part is half the extension
+    costs, after = estimate.study_graph(es, split=2)
+    parts = ["x19 [part 1/2]", "x19 [part 2/2]"]
+    assert "x19" not in costs and all(after[p] == ["l19", "plan: Dr 2 Sr 0.5 extensions"]
+                                      for p in parts)
+    assert [costs[p] for p in parts] == [10.0, 10.0]
+
+
+def test_a_split_extension_pays_its_decorrelation_in_every_part():
+    from lib.campaigns import estimate
+    # 1000 t0 for 600 s, tau 50 t0: each of 4 parts averages 250 t0 after 100 t0
+    assert estimate.split_extension(600.0, 1000.0, 50.0, 4) == pytest.approx([210.0] * 4)
+    assert estimate.split_extension(600.0, 1000.0, 1e4, 2) == pytest.approx([900.0] * 2)
+    with pytest.raises(ValueError, match="parts must be a whole number >= 2"):
+        estimate.split_extension(600.0, 1000.0, 50.0, 1)
 
 
 def test_estimate_study_gives_the_plan_the_replay_and_the_target():

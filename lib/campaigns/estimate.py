@@ -210,9 +210,32 @@ ROUND_S = 30.0
 #: the roles of the plan that is run (method c and its rounds to the targets); ramps (methods
 #: a and b) are the comparison of methods, not the plan
 PLAN_ROLES = ("profile", "replica", "continued", "law", "law-continued", "below", "extension")
+#: correlation times of v_x (the result's tau_vx, lib.run.summary) a part of a split extension
+#: runs before it averages: a restart from a perturbed copy of the state shares its slow
+#: modes (the large grains' swings) with the other parts until then
+DECORRELATE_TAUS = 2.0
+#: parts an extension is split into in the estimate's widest plan (its longest, 6450 t0 of
+#: D_r 8, S_r 3/4 at 17 deg, then takes about as long as a law run)
+SPLIT = 4
 
 
-def study_graph(entries, measure="wall", rate=None, from_deposit=None, below_first=False):
+def split_extension(cost_s, t_reached, tau, parts):
+    """[s]: the costs of the ``parts`` pieces that replace one extension run of ``cost_s``
+    seconds over ``t_reached`` t0 (averaged whole), run side by side from copies of its start
+    state: each averages t_reached/parts after DECORRELATE_TAUS x ``tau`` (t0, its v_x
+    correlation time; at most t_reached: a meaningless tau, as a drifting flow gives, costs
+    one whole extension per part). The same averaging in all, for parts x that decorrelation
+    more work; a projection, since chute.py has no perturbed restart to measure it with."""
+    if not (isinstance(parts, int) and parts >= 2):
+        raise ValueError(f"parts must be a whole number >= 2, got {parts!r}")
+    if not (t_reached > 0 and math.isfinite(cost_s)):
+        return [cost_s / parts] * parts
+    decor = min(DECORRELATE_TAUS * tau, t_reached) if math.isfinite(tau) and tau > 0 else 0.0
+    return [cost_s * (t_reached / parts + decor) / t_reached] * parts
+
+
+def study_graph(entries, measure="wall", rate=None, from_deposit=None, below_first=False,
+                split=None):
     """({job: s}, {job: [jobs it waits for]}) of the plan that is run, from catalogue
     ``entries`` (lib.study.catalogue) of the roles PLAN_ROLES.
 
@@ -223,6 +246,8 @@ def study_graph(entries, measure="wall", rate=None, from_deposit=None, below_fir
     lib.study.startplans.work_factor). ``below_first``: a mixture's first run below starts
     with its law runs, from its start state, instead of after the round that finds the law
     short (every law that has one needed it: the plan then pays it before knowing).
+    ``split``: each extension runs as that many parts side by side (:func:`split_extension`),
+    named '<extension> [part i/k]', each waiting for what the extension waited for.
 
     ``measure``: 'wall' each result's measured wall time (its ``wall_time`` attribute, s);
     'work' its work by the cost model at the time it reached (Entry.work, the calibrated rate
@@ -282,16 +307,31 @@ def study_graph(entries, measure="wall", rate=None, from_deposit=None, below_fir
             costs[key], after[key] = ROUND_S, list(laws)
             for x in ext:
                 after[x].append(key)
+    if split is not None:
+        for e in plan:
+            if e.role != "extension":
+                continue
+            summary = (getattr(e.run, "summary", None) or {}) if e.run is not None else {}
+            tau = float(summary.get("tau_vx", math.nan))
+            pieces = split_extension(costs.pop(e.name), e.t_reached, tau, split)
+            waits = after.pop(e.name)
+            names_of = [f"{e.name} [part {i + 1}/{split}]" for i in range(split)]
+            for n, c in zip(names_of, pieces):
+                costs[n], after[n] = c, list(waits)
+            for deps in after.values():
+                if e.name in deps:
+                    deps.remove(e.name)
+                    deps += names_of
     return costs, after
 
 
 def study_estimate(entries, cores, measure="wall", rate=None, from_deposit=None,
-                   below_first=False):
+                   below_first=False, split=None):
     """{'wall', 'critical', 'core_h', 'chain', 'jobs'} of the plan (:func:`study_graph`, with
     independent starts if ``from_deposit``) on ``cores`` cores: wall time and critical path
     (s), core-hours (the planning jobs left out), the critical chain [(job, s)] first to
     last, the number of runs."""
-    costs, after = study_graph(entries, measure, rate, from_deposit, below_first)
+    costs, after = study_graph(entries, measure, rate, from_deposit, below_first, split)
     wall, critical = wall_time(costs, after, cores)
     chain = critical_chain(costs, after)
     runs = {k: c for k, c in costs.items() if not k.startswith("plan: ")}
@@ -321,11 +361,17 @@ def study_lines(folder, cores=(16, 64, 256), rate=None, cat=None, from_deposit=N
                        f"path {r['critical'] / 3600:.2f} h, {r['core_h']:.1f} core-h "
                        f"({r['jobs']} runs; {labels[measure]})")
     def steps(chain):
-        """A critical chain [(job, s)] as text: each run's role, mixture, slope, t0 and minutes."""
-        return " -> ".join(
-            (f"{by[j].role} {params.mixture_name(*by[j].mixture)} {by[j].theta:g} deg, "
-             f"{by[j].t_reached:.0f} t0" if j in by else j) + f", {s / 60:.0f} min"
-            for j, s in chain)
+        """A critical chain [(job, s)] as text: each run's role, mixture, slope, t0 and minutes
+        (a part of a split extension: its extension's, and which part)."""
+        def one(j):
+            base, _, part = j.partition(" [part ")
+            if base not in by:
+                return j
+            e = by[base]
+            return (f"{e.role} {params.mixture_name(*e.mixture)} {e.theta:g} deg, "
+                    + (f"part {part[:-1]} of {e.t_reached:.0f} t0" if part
+                       else f"{e.t_reached:.0f} t0"))
+        return " -> ".join(f"{one(j)}, {s / 60:.0f} min" for j, s in chain)
 
     for measure in ("work", "wall"):
         out.append(f"critical chain ({measure}): " + steps(res[measure, cores[0]]["chain"]))
@@ -352,4 +398,12 @@ def study_lines(folder, cores=(16, 64, 256), rate=None, cat=None, from_deposit=N
                    f"{both['critical'] / 3600:.2f} h ({r['critical'] / both['critical']:.2f}x "
                    f"shorter), {both['core_h']:.1f} core-h; critical chain: "
                    + steps(both["chain"]))
+        wide = study_estimate(cat, TARGET_CORES, "work", rate, from_deposit, below_first=True,
+                              split=SPLIT)
+        out.append(f"and each extension as {SPLIT} parts side by side (projected: each part "
+                   f"first decorrelates for {DECORRELATE_TAUS:g} tau_vx): on {TARGET_CORES} "
+                   f"cores {wide['wall'] / 3600:.2f} h wall, critical path "
+                   f"{wide['critical'] / 3600:.2f} h ({r['critical'] / wide['critical']:.2f}x "
+                   f"shorter), {wide['core_h']:.1f} core-h; critical chain: "
+                   + steps(wide["chain"]))
     return out
