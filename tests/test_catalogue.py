@@ -103,7 +103,7 @@ def test_every_planned_role_is_recorded_and_is_what_the_chain_rules_infer():
     planned["law-continued"] = (fm.continuation(law, "campaigns/results/paper",
                                                 batch.result_name), law_a)
     planned["extension"] = (fm.extension(src, dict(profile, t_reached=900.0, t_avg_from=300.0),
-                                         batch.result_name, 2.0), profile)
+                                         batch.result_name, 600.0), profile)
     planned["continued"] = (fm.continuation(fm.Job("c", "run", dict(
         {k: profile_p[k] for k in params.GRAIN_DEFINING}, theta=17.0, role="profile"), "p.h5"),
                                             "campaigns/results/paper", batch.result_name), profile)

@@ -132,38 +132,82 @@ POINT_ATTRS = dict(ATTRS, Dr=2.0, Sr=0.25, theta=19.0, t_avg_from=100.0, t_reach
                    init="/elsewhere/its-start.h5", tEnd=1500.0, precision=0.03)
 
 
-@pytest.mark.parametrize("factor, span, averaged", [(2.5, 900.0, 600.0), (2.85, 550.0, 290.0),
-                                                    (1.1, 600.0, 600.0), (1.9, 300.0, 290.0)])
-def test_an_extension_averages_a_point_factor_minus_one_times_as_long_again(factor, span,
-                                                                             averaged):
-    """1.5 x 600 = 900; 1.85 x 290 = 536.5 rounded up to 550 (the step); 0.1 x 600 and 0.9 x 290
-    shorter than the point itself: as long as it, rounded up."""
+@pytest.mark.parametrize("asked, span", [(900.0, 900.0), (536.5, 550.0), (600.0, 600.0),
+                                         (1.0, 50.0)])
+def test_an_extension_averages_a_point_its_span_again_rounded_up_to_the_step(asked, span):
     import numpy as np
     from lib.campaigns import batch
-    attrs = dict(POINT_ATTRS, seed=np.int64(1), H=np.float64(30.0),     # as h5py gives them
-                 t_reached=100.0 + averaged)
-    job = fm.extension(POINT, attrs, batch.result_name, factor)
+    attrs = dict(POINT_ATTRS, seed=np.int64(1), H=np.float64(30.0))     # as h5py gives them
+    job = fm.extension(POINT, attrs, batch.result_name, asked)
     p = job.params
     assert p["tAvg"] == p["tEnd"] == span and p["detectSteady"] == 0
     assert p["theta"] == 19.0 and p["init"] == POINT and p["seed"] == 1 and type(p["seed"]) is int
     assert "precision" not in p and "graded" not in p          # the point's own stop is no rule here
+    # named after its point whatever its length: a committed one is recognised by its name
     assert job.out == os.path.basename(POINT)[:-3] + "-extended.h5"
     assert job.needs == (os.path.basename(POINT),) and job.method == "c" and job.kind == "run"
     row = batch.table_row(p)                               # a valid named campaign row
     assert batch.job_params(row)["tAvg"] == span and batch.result_name(p) == job.out
-
-
-def test_extensions_of_a_law_that_misses_the_targets_and_of_one_that_meets_them():
-    from lib.campaigns import batch
-    points = [(POINT.replace("theta19", f"theta{t}"), dict(POINT_ATTRS, theta=float(t)))
-              for t in (17, 19, 21)]
-    t = fm.TARGET
-    jobs = fm.extensions(points, 2 * t["phi_err"], t["b_err"], batch.result_name)   # factor 4
-    assert [j.params["theta"] for j in jobs] == [17.0, 19.0, 21.0]
-    assert all(j.params["tEnd"] == 1800.0 for j in jobs)        # 3 x 600 t0 again
-    assert fm.extensions(points, t["phi_err"], 0.9 * t["b_err"], batch.result_name) == []
+    with pytest.raises(ValueError, match="span > 0 t0 and an averaging time > 0"):
+        fm.extension(POINT, attrs, batch.result_name, 0.0)
     with pytest.raises(ValueError, match="averaging time > 0"):
-        fm.extension(POINT, dict(POINT_ATTRS, t_reached=100.0), batch.result_name, 2.0)
+        fm.extension(POINT, dict(POINT_ATTRS, t_reached=100.0), batch.result_name, 600.0)
+
+
+@pytest.mark.parametrize("factor, spans", [(2.5, [900.0, 450.0]), (2.85, [1150.0, 600.0]),
+                                           (1.1, [600.0, 300.0]), (1.0, [0.0, 0.0])])
+def test_the_uniform_rule_averages_every_point_factor_minus_one_times_again(factor, spans):
+    """1.5 x 600 = 900; 1.85 x 600 = 1110 and 1.85 x 300 = 555 rounded up to the step; 0.1 x
+    600 shorter than the point itself: as long as it; a law that meets its targets: nothing."""
+    assert fm.uniform_spans([600.0, 300.0], factor).tolist() == spans
+
+
+def law_points(thetas=(17, 19, 21), i_d=(0.03, 0.08, 0.13), t_avg=600.0, i_err=0.002,
+               mu_err=0.004):
+    """[(path, attrs)] of a law's steady points on mu* = 0.26 + I_D and their measurements."""
+    import numpy as np
+    points = [(POINT.replace("theta19", f"theta{t}"),
+               dict(POINT_ATTRS, theta=float(t), t_reached=100.0 + t_avg)) for t in thetas]
+    x = np.array(i_d, float)
+    n = len(x)
+    return points, (x, np.full(n, i_err), 0.26 + x, np.full(n, mu_err))
+
+
+def test_extensions_each_point_its_own_length_and_none_where_the_law_meets_the_targets():
+    from lib.campaigns import batch
+    from lib.physics import lawfit
+    t = fm.TARGET
+    points, measured = law_points(i_err=0.002, mu_err=0.01)
+    phi, b = lawfit.extended_errors(*measured, [600.0] * 3, [0.0] * 3)
+    assert phi > t["phi_err"] or b > t["b_err"]
+    jobs = fm.extensions(points, measured, batch.result_name)
+    spans = {j.params["theta"]: j.params["tEnd"] for j in jobs}
+    assert all(s >= 600.0 and s % fm.EXTEND_STEP == 0 for s in spans.values())
+    extra = [spans.get(float(th), 0.0) for th in (17, 19, 21)]
+    got = lawfit.extended_errors(*measured, [600.0] * 3, extra)
+    assert got[0] <= t["phi_err"] * (1 + 1e-9) and got[1] <= t["b_err"] * (1 + 1e-9)
+    # cheaper than every point averaged target_factor times as long
+    uniform = fm.uniform_spans([600.0] * 3, fm.target_factor(phi, b))
+    assert sum(extra) < sum(uniform)
+    # an extended point is not planned again, the others keep their lengths
+    done = os.path.basename(jobs[0].out)[:-len(fm.EXTEND_SUFFIX) - 3] + ".h5"
+    again = fm.extensions(points, measured, batch.result_name, extended={done})
+    assert again == jobs[1:]
+    # a law that meets the targets: none
+    points, measured = law_points(i_err=0.0002, mu_err=0.0005)
+    assert fm.extensions(points, measured, batch.result_name) == []
+
+
+def test_only_b_short_the_middle_of_three_symmetric_points_gets_no_extension():
+    from lib.campaigns import batch
+    from lib.physics import lawfit
+    points, measured = law_points(i_d=(0.001, 0.021, 0.041), i_err=0.0, mu_err=0.0045)
+    phi, b = lawfit.extended_errors(*measured, [600.0] * 3, [0.0] * 3)
+    assert phi < fm.TARGET["phi_err"] < fm.TARGET["b_err"] < b
+    jobs = fm.extensions(points, measured, batch.result_name)
+    assert [j.params["theta"] for j in jobs] == [17.0, 21.0]
+    # as long as each other but for the rounding to the step
+    assert abs(jobs[0].params["tEnd"] - jobs[1].params["tEnd"]) <= fm.EXTEND_STEP
 
 
 def test_plan_refuses_unknown_methods_and_a_source_above_the_slopes():
@@ -335,12 +379,12 @@ def test_campaigns_friction_continues_a_law_run_still_flowing_at_its_cap(tmp_pat
 
 
 @pytest.mark.parametrize("tau_noise, short", [(0.0, False), (0.3, True)])
-def test_campaigns_friction_to_targets_adds_a_slope_below_then_extends_every_point(
+def test_campaigns_friction_to_targets_adds_a_slope_below_then_extends_the_points(
         tmp_path, tau_noise, short):
     """A law whose three runs have ended: with --to-targets, if its fit misses the targets
     (mu* scattered by 30 % per block), a run 1 deg under its start slope first, then, once
-    that has ended, the extension of each point (the one below included); nothing for a law
-    that meets them. The plan without the option is unchanged, another method refused."""
+    that has ended, the extensions the design picks among its points (the one below
+    included); nothing for a law that meets them. The plan without the option is unchanged, another method refused."""
     import dataclasses
     from lib.run import h5schema
     from tests.test_analysis import bagnold_run
@@ -372,11 +416,15 @@ def test_campaigns_friction_to_targets_adds_a_slope_below_then_extends_every_poi
     write(tmp_path / low, 16.0, 9)
     res = friction(src, "--to-targets", "--dry-run")
     ext = planned(res, "-extended.h5")
-    assert len(ext) == 4 and "7 jobs: 3 complete, 4 to run" in res.stdout
-    for n in [src.name, low] + names:
-        assert f"  c run {n[:-3]}-extended.h5 (after {n})" in res.stdout
-    # all of it run (one extension not steady) and still short: 2 deg under the start, from
-    # the start state; once that has ended, its own extension only
+    # the design (lib.study.frictionmethods.extension_spans) extends some of the four points,
+    # each after its point; a point that barely constrains the short parameter gets no job
+    assert 1 <= len(ext) < 4 and f"{3 + len(ext)} jobs: 3 complete, {len(ext)} to run" in res.stdout
+    points = [src.name, low] + names
+    for n in ext:
+        assert n.replace("-extended", "") in points
+        assert f"  c run {n} (after {n.replace('-extended', '')})" in res.stdout
+    # all of it run (one extension not steady) and still short: the points it left out get
+    # no job, 2 deg under the start from the start state instead
     for k, n in enumerate(ext):
         theta = next(t for t in (16.0, 17.0, 19.0, 21.0) if f"-theta{t:g}-" in n)
         write(tmp_path / n, theta, 20 + k, init=str(tmp_path / n.replace("-extended", "")),
@@ -387,7 +435,12 @@ def test_campaigns_friction_to_targets_adds_a_slope_below_then_extends_every_poi
     assert "1 jobs to the targets: " in res.stdout
     write(tmp_path / lower, 15.0, 30, init=str(src), init_theta=17.0)
     res = friction(src, "--to-targets", "--dry-run")
-    assert planned(res, "") == [lower[:-3] + "-extended.h5"]
+    # once that has ended, extensions of points not extended yet (the new one among them),
+    # designed again with it, or, if the design wants none of them, a degree lower again
+    extended = {n.replace("-extended", "") for n in ext}
+    again = planned(res, "")
+    assert again and all(n.replace("-extended", "") in set(points + [lower]) - extended
+                         if n.endswith("-extended.h5") else "-theta14-" in n for n in again)
     # where the mixture stops, nothing lower is tried
     write(tmp_path / lower, 15.0, 30, init=str(src), init_theta=17.0, steady="stopped")
     res = friction(src, "--to-targets", "--dry-run")

@@ -17,10 +17,12 @@ highest slope where it does (:func:`law_slopes`):
 
 A law that misses ``TARGET`` can be brought to it, on purpose (``campaigns/friction
 --to-targets``): first by a point under its start slope (:func:`below`: the lever arm on
-phi), then, if it still misses, by averaging each of its points longer: every point's flow
-is continued at its slope from its final state, averaged whole (:func:`extension`), for as
-long as the errors falling as 1/sqrt(averaging time) say (:func:`target_factor`); the
-extension is a point of its own, independent of the one it continues.
+phi), then, if it still misses, by averaging its points longer: a point's flow is continued
+at its slope from its final state, averaged whole (:func:`extension`), each point for its own
+length, the cheapest that brings the fit's predicted errors to TARGET, errors falling as
+1/sqrt(averaging time) (:func:`extension_spans`: the ends of the I_D range for b, the point
+nearest I_D = 0 for phi, a point in the middle little or nothing); the extension is a point
+of its own, independent of the one it continues.
 
 Pure functions: :func:`law_slopes`, :func:`plan`, :func:`below` and :func:`extensions` list the jobs (what
 ``campaigns/friction`` runs), :func:`method_of` sorts a result into its method (lib.study.laws fits each method's
@@ -33,13 +35,17 @@ import dataclasses
 import math
 import os
 
-from lib.physics import params
+import numpy as np
+
+from lib.physics import lawfit, params
+from lib.study import cost
 
 __all__ = ["THETA_TOP", "SLOPES", "RATE_SLOW", "RATE_FAST", "STEADY_STOP",
            "CONTINUE_SPAN", "BELOW", "EXTEND_STEP", "EXTEND_SUFFIX", "TO_TARGETS", "CAMPAIGN", "TARGET", "STEADY",
            "UNSTEADY", "LOST", "METHODS", "Job", "law_slopes", "continuation", "law_run", "below",
            "plan", "plan_folder",
-           "target_factor", "extension", "extensions", "is_start_slope", "ramp_name",
+           "target_factor", "averaged", "uniform_spans", "extension_spans", "extension",
+           "extension_cost", "extensions", "is_start_slope", "ramp_name",
            "method_of", "marginal_cost", "meets", "choose"]
 
 THETA_TOP = 21.0            #: deg, the top of the measured range (I_D from ~0.04 to ~0.15)
@@ -250,21 +256,52 @@ def target_factor(phi_err, b_err):
     return max(1.0, (phi_err / TARGET["phi_err"]) ** 2, (b_err / TARGET["b_err"]) ** 2)
 
 
-def extension(path, attrs, run_name, factor):
+def averaged(attrs):
+    """t0 a steady chute result (root attributes ``attrs``) averaged: t_reached - t_avg_from."""
+    return float(attrs["t_reached"]) - float(attrs["t_avg_from"])
+
+
+def uniform_spans(t_avg, factor):
+    """The extension lengths (t0) of the uniform rule, for comparison (campaigns/friction
+    planned with it before :func:`extension_spans`): every point averaged ``factor`` times as
+    long in all (:func:`target_factor`) and never less than it again (``t_avg``: (n,) the
+    points' averaging times, t0), rounded up to EXTEND_STEP; zeros for factor <= 1."""
+    t_avg = np.asarray(t_avg, float)
+    if factor <= 1.0:
+        return np.zeros_like(t_avg)
+    return EXTEND_STEP * np.ceil(np.maximum(1.0, factor - 1.0) * t_avg / EXTEND_STEP - 1e-9)
+
+
+def extension_spans(measured, t_avg, cost_per_t0):
+    """The extension length (t0, 0: no job) of each point of one law that brings its fit to
+    TARGET at the least cost (lib.physics.lawfit.extension_design): ``measured`` (I_D,
+    I_D_err, mu*, mu*_err), four (n,) arrays of the points as the law's fit takes them
+    (lib.study.laws), ``t_avg`` (n,) their averaging times (t0), ``cost_per_t0`` (n,) what one
+    t0 of each extension costs (core-s; :func:`extension_cost`). An extension is never
+    shorter than its point (nor than EXTEND_STEP), a whole number of EXTEND_STEP: a second
+    window at least as long resolves the correlation time the point's did (lib.physics.stats:
+    tau resolved to a sixth of the window), so its errors fall as sqrt(t_avg / span) from the
+    point's, and it spans the slow swings a short one would sample a phase of (Dr 8 Sr 1/4 at
+    17 deg: v_x fell 6 % over the first 200 t0). Zeros for a law that meets TARGET."""
+    i_d, i_err, mu, mu_err = measured
+    t_avg = np.asarray(t_avg, float)
+    return lawfit.extension_design(i_d, i_err, mu, mu_err, t_avg, cost_per_t0,
+                                   TARGET["phi_err"], TARGET["b_err"],
+                                   shortest=np.maximum(t_avg, EXTEND_STEP), step=EXTEND_STEP)
+
+
+def extension(path, attrs, run_name, span):
     """The job that averages the steady chute result at ``path`` (root attributes ``attrs``:
-    its slope, grains, ``t_avg_from`` and ``t_reached`` in t0) ``factor - 1`` times as long
-    again, and at least as long as the result itself: continued at its slope from its final
-    state, averaged whole (detectSteady=0, tAvg = tEnd: it starts in the steady state the
-    result ended in), rounded up to EXTEND_STEP. Never shorter than its point, it is a second
-    window as long that also tests the point's error bar, and one that spans the slow swings
-    a short one would sample a phase of (Dr 8 Sr 1/4 at 17 deg: v_x fell 6 % over the first
-    200 t0). Named after the result with '-extended'; ``path`` as the job will
-    name it (relative to the repository)."""
-    averaged = float(attrs["t_reached"]) - float(attrs["t_avg_from"])
-    if not (factor > 1.0 and averaged > 0.0):
-        raise ValueError(f"extension of {os.path.basename(path)}: needs factor > 1 and an "
-                         f"averaging time > 0 t0, got factor={factor!r}, {averaged:g} t0 averaged")
-    span = EXTEND_STEP * math.ceil(max(1.0, factor - 1.0) * averaged / EXTEND_STEP - 1e-9)
+    its slope, grains, ``t_avg_from`` and ``t_reached`` in t0) ``span`` t0 more (> 0, rounded
+    up to EXTEND_STEP): continued at its slope from its final state, averaged whole
+    (detectSteady=0, tAvg = tEnd: it starts in the steady state the result ended in). Named
+    after the result with '-extended', whatever its length (the plan recognises a committed
+    one by that name); ``path`` as the job will name it (relative to the repository)."""
+    if not (span > 0.0 and averaged(attrs) > 0.0):
+        raise ValueError(f"extension of {os.path.basename(path)}: needs a span > 0 t0 and an "
+                         f"averaging time > 0 t0, got span={span!r}, {averaged(attrs):g} t0 "
+                         f"averaged")
+    span = EXTEND_STEP * math.ceil(float(span) / EXTEND_STEP - 1e-9)
     p = {k: attrs[k].item() if hasattr(attrs[k], "item") else attrs[k]   # numpy: Python
          for k in params.GRAIN_DEFINING if k in attrs}                   # numbers, for rows
     p.update(theta=float(attrs["theta"]), init=path, detectSteady=0, tAvg=span, tEnd=span,
@@ -272,18 +309,30 @@ def extension(path, attrs, run_name, factor):
     return Job("c", "run", p, run_name(p), (os.path.basename(path),))
 
 
-def extensions(points, phi_err, b_err, run_name, stop=None):
-    """The extensions (:func:`extension`) of every point of one law, whose fit has errors
-    ``phi_err``, ``b_err``, that bring it to TARGET: each point averaged target_factor times
-    as long, which divides every point's errors, and so the law's, by sqrt(target_factor).
-    ``points`` are the law's steady chute results [(path, attrs)] other than extensions
-    (role 'extension', lib.study.catalogue). [] for a law that meets TARGET. ``stop``: the law
-    runs' settings that replace STEADY_STOP (:func:`law_run`, scenes for tests whose points
-    are far from the targets): an extension is then averaged over at most its ``tEnd``."""
-    factor = target_factor(phi_err, b_err)
-    if factor <= 1.0:
+def extension_cost(job):
+    """Core-seconds one t0 of the chute ``job`` costs at the unloaded rate (lib.study.cost)."""
+    return cost.job_cost(params.defaults(dict(job.params, tEnd=1.0)))[2]
+
+
+def extensions(points, measured, run_name, stop=None, extended=()):
+    """The extensions (:func:`extension`) that bring one law to TARGET, each point's length its
+    own (:func:`extension_spans`: the cheapest design, which leaves points that barely
+    constrain the short parameter without a job). ``points`` are the law's steady chute
+    results [(path, attrs)] other than extensions (role 'extension', lib.study.catalogue), in
+    the order of ``measured`` (their (I_D, I_D_err, mu*, mu*_err), as the law's fit takes
+    them); ``extended`` the file names of those already extended: the design is made on all
+    of ``points`` (so it does not move as the extensions come in) and these get no job again.
+    [] for a law that meets TARGET. ``stop``: the law runs' settings that replace STEADY_STOP
+    (:func:`law_run`, scenes for tests whose points are far from the targets): an extension
+    is then averaged over at most its ``tEnd``."""
+    if not points:
         return []
-    jobs = [extension(path, attrs, run_name, factor) for path, attrs in points]
+    probes = [extension(path, attrs, run_name, EXTEND_STEP) for path, attrs in points]
+    spans = extension_spans(measured, [averaged(a) for _, a in points],
+                            [extension_cost(j) for j in probes])
+    jobs = [extension(path, attrs, run_name, span)
+            for (path, attrs), span in zip(points, spans)
+            if span > 0 and os.path.basename(path) not in extended]
     if stop is not None and "tEnd" in stop:
         jobs = [dataclasses.replace(j, params=dict(j.params, tEnd=min(j.params["tEnd"], stop["tEnd"]),
                                                    tAvg=min(j.params["tAvg"], stop["tEnd"])))

@@ -22,7 +22,7 @@ from lib.physics import lawfit, params
 from lib.study import cost, frictionmethods, results
 
 __all__ = ["FIELDS", "KINDS", "STEADY", "LOST", "TO_TARGETS", "points", "fittable",
-           "fit_groups", "target_plan"]
+           "fit_arrays", "fit_groups", "target_plan"]
 
 #: the columns of a fit row (friction_law.csv): kind (the method), Dr, Sr, n, phi, phi_err,
 #: b, b_err, cov (of phi and b), chi2, dof
@@ -97,6 +97,16 @@ def fittable(sel):
             f"{'s' * (n_theta != 1)}, need >= 2 distinct slopes/I and >= 3 points")
 
 
+def fit_arrays(sel):
+    """(I_D, I_D_err, mu*, mu*_err), four (n,) arrays of the points ``sel`` as their fit takes
+    them: an I_D error that is not finite counts as 0 (I_D exact), a mu* error that is not
+    finite or not positive as the median of the others (0.01 if none is)."""
+    x, xe, y, ye = (np.array([p[i] for p in sel], float) for i in (3, 4, 5, 6))
+    xe = np.where(np.isfinite(xe), xe, 0.0)
+    ye = np.where(np.isfinite(ye) & (ye > 0), ye, np.nanmedian(ye[ye > 0]) if np.any(ye > 0) else 0.01)
+    return x, xe, y, ye
+
+
 def fit_groups(pts):
     """The fit rows ({FIELDS}) of every fittable (mixture, kind) group of ``pts``, mixtures
     sorted, kinds in the order of KINDS."""
@@ -107,9 +117,7 @@ def fit_groups(pts):
             sel = [p for p in pts if p[0] == key and p[1] == kind]
             if fittable(sel):
                 continue
-            x, xe, y, ye = (np.array([p[i] for p in sel], float) for i in (3, 4, 5, 6))
-            xe = np.where(np.isfinite(xe), xe, 0.0)
-            ye = np.where(np.isfinite(ye) & (ye > 0), ye, np.nanmedian(ye[ye > 0]) if np.any(ye > 0) else 0.01)
+            x, xe, y, ye = fit_arrays(sel)
             # a ramp's points are successive windows, correlated (in file and time order)
             f = lawfit.fit_friction_law(x, y, ye, xe, serial=kind != STEADY)
             rows.append(dict(kind=kind, Dr=key[0], Sr=key[1], n=f.n, phi=f.phi, phi_err=f.phi_err,
@@ -125,15 +133,22 @@ def _law_fit(entries, point_of):
     return rows[0] if rows else None
 
 
+def _law_arrays(entries, point_of):
+    """:func:`fit_arrays` of method c's points of catalogue ``entries`` (one per entry, in
+    their order), the points ``point_of[name]``."""
+    return fit_arrays([q for e in entries for q in point_of[e.name] if q[1] == STEADY])
+
+
 def target_plan(sources, cat, run_name, stop=None):
     """{mixture key: [lib.study.frictionmethods.Job]}: what brings the method-c law of each source
     to the targets (``campaigns/friction --to-targets``). Nothing for a law that meets them
     with all its points (extensions included: the plan ends as soon as it does); else, in
     rounds k = 1, 2, ..., each waiting for the one before to end: the run k degrees (k
     BELOW) under its start slope from its start state (lib.study.frictionmethods.below), and once
-    that has ended, steady or not, the extensions (lib.study.frictionmethods.extensions) of every
-    point not extended yet (extensions aside), their factor from the fit of the points other
-    than extensions (the runs below included), so the plan does not move as they come in.
+    that has ended, steady or not, the extensions (lib.study.frictionmethods.extensions) of the
+    points not extended yet (extensions aside), each for its own length, designed on the fit
+    of the points other than extensions (the runs below included; a point the design leaves
+    out gets no job), so the plan does not move as they come in.
     The next round only if the law is still short once all that has ended and its run below
     was a steady flow (where it stops, nothing lower does better). No key for a law that
     cannot be fitted.
@@ -159,13 +174,13 @@ def target_plan(sources, cat, run_name, stop=None):
         plan[key] = []
         if frictionmethods.target_factor(law["phi_err"], law["b_err"]) <= 1.0:
             continue
+        # the design is made on the points other than extensions, so that it does not move
+        # as they come in; an extension's result marks its point extended, so none of these
+        # has run yet: the plan goes a round lower only once this list is empty
         own = [e for e in mine if e.role != "extension"]
-        own_law = _law_fit(own, point_of)
-        # an extension's result marks its point extended, so none of these has run yet: the
-        # plan goes a round lower only once this list is empty
         ext = frictionmethods.extensions(
-            [(e.path, e.attrs) for e in own if os.path.basename(e.path) not in extended],
-            own_law["phi_err"], own_law["b_err"], run_name, stop)
+            [(e.path, e.attrs) for e in own], _law_arrays(own, point_of), run_name, stop,
+            extended)
         for steps in itertools.count(1):
             low = frictionmethods.below(src, src_attrs, run_name, steps, stop)
             plan[key].append(low)
