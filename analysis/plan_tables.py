@@ -1,7 +1,9 @@
 """The plan blocks of docs/cluster.md: a friction law's first round as a chain or from
 independent starts (lib.study.startplans), and the study's plan on many cores as
 campaigns/estimate --study gives it (lib.campaigns.estimate.study_lines), both from the
-committed results, each folder's catalogue read once by analysis/study_docs.py."""
+committed results, each folder's catalogue read once by analysis/study_docs.py; and the
+extensions of the laws short of their targets, every point by one factor against each point
+its own length (lib.study.laws.extension_designs)."""
 import math
 import os
 import sys
@@ -11,9 +13,10 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from analysis.markdown import pm  # noqa: E402
 from lib.campaigns import estimate  # noqa: E402
 from lib.physics import params  # noqa: E402
-from lib.study import frictionmethods, startplans  # noqa: E402
+from lib.campaigns import batch  # noqa: E402
+from lib.study import frictionmethods, laws, startplans  # noqa: E402
 
-__all__ = ["comparisons", "starts_table", "study_estimate_block"]
+__all__ = ["comparisons", "starts_table", "study_estimate_block", "extension_table"]
 
 
 def comparisons(paper, independent):
@@ -59,3 +62,41 @@ def study_estimate_block(cat, comps, folder):
     factor = factor if math.isfinite(factor) else None
     lines = estimate.study_lines(folder, cat=cat, from_deposit=factor)
     return "\n".join(["    campaigns/estimate --study"] + [f"    {line}" for line in lines])
+
+
+def extension_table(cat):
+    """Markdown: per law of the catalogue ``cat`` that needed or needs extensions
+    (lib.study.laws.extension_designs), each point's slope and averaging time and the
+    extension length of the uniform rule, of the design and of the committed extension (t0;
+    '–' none), the total t0 and core-hours at the unloaded rate of each rule; then the totals
+    of all the laws."""
+    designs = laws.extension_designs(cat, batch.result_name)
+    if not designs:
+        return "No law of the committed results needs extensions."
+    lines = ["| mixture | points: slope (°), averaged (t0) | uniform (t0) | design (t0) | "
+             "committed (t0) | uniform: t0, core-h | design: t0, core-h | design / uniform |",
+             "|---|---|---|---|---|---|---|---|"]
+
+    def spans(v):
+        return ", ".join(f"{x:.0f}" if x > 0 else "–" for x in v)
+
+    tot = {"uniform": [0.0, 0.0], "optimal": [0.0, 0.0]}
+    for d in designs:
+        order = sorted(range(len(d["thetas"])), key=lambda i: (d["thetas"][i], d["t_avg"][i]))
+        pick = {k: [d[k][i] for i in order] for k in ("thetas", "t_avg", "uniform", "optimal",
+                                                       "committed")}
+        cost = {k: (float(d[k].sum()), float(d[k] @ d["cost"]) / 3600) for k in tot}
+        for k in tot:
+            tot[k][0] += cost[k][0]
+            tot[k][1] += cost[k][1]
+        lines.append(
+            f"| {params.mixture_name(*d['key'])} | "
+            f"{', '.join(f'{t:g}: {a:.0f}' for t, a in zip(pick['thetas'], pick['t_avg']))} | "
+            f"{spans(pick['uniform'])} | {spans(pick['optimal'])} | {spans(pick['committed'])} | "
+            f"{cost['uniform'][0]:.0f}, {cost['uniform'][1]:.2f} | "
+            f"{cost['optimal'][0]:.0f}, {cost['optimal'][1]:.2f} | "
+            f"{cost['optimal'][1] / cost['uniform'][1]:.2f} |")
+    lines.append(f"| all {len(designs)} | | | | | {tot['uniform'][0]:.0f}, {tot['uniform'][1]:.2f} | "
+                 f"{tot['optimal'][0]:.0f}, {tot['optimal'][1]:.2f} | "
+                 f"{tot['optimal'][1] / tot['uniform'][1]:.2f} |")
+    return "\n".join(lines)

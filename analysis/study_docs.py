@@ -140,6 +140,7 @@ def blocks(dirs, cell=CELL_RESULTS, heights=HEIGHTS_RESULTS, figure_data=None, c
         (CLUSTER, "paper-estimate"): estimate_block(),
         (CLUSTER, "study-estimate"): plan_tables.study_estimate_block(cats[0], starts, dirs[0]),
         (CLUSTER, "independent-starts"): plan_tables.starts_table(starts),
+        (CLUSTER, "extension-designs"): plan_tables.extension_table(cats[0]),
         (BENCHMARK, "replicas"): replica_tables.replica_table(runs),
         (BENCHMARK, "replica-diagnostics"): replica_tables.replica_diagnostics(runs),
         (BENCHMARK, "error-model"): replica_tables.error_model_table(runs),

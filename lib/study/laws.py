@@ -22,7 +22,7 @@ from lib.physics import lawfit, params
 from lib.study import cost, frictionmethods, results
 
 __all__ = ["FIELDS", "KINDS", "STEADY", "LOST", "TO_TARGETS", "points", "fittable",
-           "fit_arrays", "fit_groups", "target_plan"]
+           "fit_arrays", "fit_groups", "target_plan", "extension_designs"]
 
 #: the columns of a fit row (friction_law.csv): kind (the method), Dr, Sr, n, phi, phi_err,
 #: b, b_err, cov (of phi and b), chi2, dof
@@ -191,3 +191,48 @@ def target_plan(sources, cat, run_name, stop=None):
                 plan[key] += ext
                 break
     return plan
+
+
+def extension_designs(cat, run_name):
+    """The extension plans of every method-c law of the catalogue ``cat`` that needed or still
+    needs extensions, the uniform rule beside the design (what ``campaigns/friction
+    --to-targets`` plans, lib.study.frictionmethods.extension_spans): [{key, thetas, t_avg,
+    cost, uniform, optimal, committed}] by mixture, each (n,) over the law's points other than
+    extensions (the ones both rules are made on; :func:`target_plan`): slopes (deg),
+    averaging times (t0), cost of one t0 of each point's extension (core-s at the unloaded
+    rate, lib.study.cost.RATE), the extension lengths of the uniform rule
+    (lib.study.frictionmethods.uniform_spans at the law's target_factor) and of the design
+    (t0, 0: no job), and the committed extension's length (t0, its ``tEnd``; 0 none). A law
+    needs extensions when its points other than extensions miss the targets and it has
+    extensions committed or a run below its start (the plan extends only once that has
+    ended: :func:`target_plan`). ``run_name``: the campaign's naming rule
+    (lib.campaigns.batch.result_name)."""
+    runs = [e for e in cat if e.kind == "run"]
+    committed = {}
+    for e in runs:
+        if e.role == "extension":
+            committed[e.start] = float(e.attrs["tEnd"])
+    by_key = {}
+    for e in runs:
+        by_key.setdefault(e.mixture, []).append(e)
+    out = []
+    for key in sorted(by_key):
+        es = by_key[key]
+        own = [e for e in es if not e.usable and e.role != "extension"]
+        point_of = {e.name: points([e]) for e in own}
+        law = _law_fit(own, point_of)
+        if law is None or frictionmethods.target_factor(law["phi_err"], law["b_err"]) <= 1.0:
+            continue
+        if not any(e.role in ("extension", "below") for e in es):
+            continue
+        t_avg = np.array([frictionmethods.averaged(e.attrs) for e in own])
+        probes = [frictionmethods.extension(e.path, e.attrs, run_name, frictionmethods.EXTEND_STEP)
+                  for e in own]
+        unit = np.array([frictionmethods.extension_cost(j) for j in probes])
+        out.append(dict(
+            key=key, thetas=np.array([e.theta for e in own]), t_avg=t_avg, cost=unit,
+            uniform=frictionmethods.uniform_spans(
+                t_avg, frictionmethods.target_factor(law["phi_err"], law["b_err"])),
+            optimal=frictionmethods.extension_spans(_law_arrays(own, point_of), t_avg, unit),
+            committed=np.array([committed.get(os.path.basename(e.path), 0.0) for e in own])))
+    return out
