@@ -31,6 +31,19 @@ def test_with_no_extension_the_predicted_errors_are_the_fits_own():
     assert errors((x, sx, mu, sy, t), np.zeros(4)) == pytest.approx((f.phi_err, f.b_err), rel=1e-12)
 
 
+def test_the_predicted_errors_are_those_of_the_fit_with_the_extensions_as_points_of_their_own():
+    """Points on the line (chi^2 = 0): York's fit of the points and of extensions at the same
+    I_D, errors scaled by sqrt(t_avg / extra), gives the predicted errors exactly."""
+    x, sx, mu, sy, t = law([0.03, 0.07, 0.12, 0.2])
+    sx = sx * np.array([1.0, 2.0, 0.5, 1.5])
+    extra = np.array([1200.0, 0.0, 300.0, 2400.0])
+    on = extra > 0
+    k = np.sqrt(t[on] / extra[on])
+    f = lawfit.fit_friction_law(np.r_[x, x[on]], np.r_[mu, mu[on]], np.r_[sy, sy[on] * k],
+                                np.r_[sx, sx[on] * k])
+    assert errors((x, sx, mu, sy, t), extra) == pytest.approx((f.phi_err, f.b_err), rel=1e-9)
+
+
 def test_extending_every_point_by_the_same_factor_divides_the_errors_by_its_root():
     pts = law([0.05, 0.1, 0.15])
     phi0, b0 = errors(pts, np.zeros(3))
