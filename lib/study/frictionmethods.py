@@ -45,7 +45,7 @@ __all__ = ["THETA_TOP", "SLOPES", "RATE_SLOW", "RATE_FAST", "STEADY_STOP",
            "UNSTEADY", "LOST", "METHODS", "Job", "law_slopes", "continuation", "law_run", "below",
            "plan", "plan_folder",
            "target_factor", "averaged", "uniform_spans", "extension_spans", "extension",
-           "extension_cost", "extensions", "is_start_slope", "ramp_name",
+           "extension_costs", "extensions", "is_start_slope", "ramp_name",
            "method_of", "marginal_cost", "meets", "choose"]
 
 THETA_TOP = 21.0            #: deg, the top of the measured range (I_D from ~0.04 to ~0.15)
@@ -277,7 +277,7 @@ def extension_spans(measured, t_avg, cost_per_t0):
     TARGET at the least cost (lib.physics.lawfit.extension_design): ``measured`` (I_D,
     I_D_err, mu*, mu*_err), four (n,) arrays of the points as the law's fit takes them
     (lib.study.laws), ``t_avg`` (n,) their averaging times (t0), ``cost_per_t0`` (n,) what one
-    t0 of each extension costs (core-s; :func:`extension_cost`). An extension is never
+    t0 of each extension costs (core-s; :func:`extension_costs`). An extension is never
     shorter than its point (nor than EXTEND_STEP), a whole number of EXTEND_STEP: a second
     window at least as long resolves the correlation time the point's did (lib.physics.stats:
     tau resolved to a sixth of the window), so its errors fall as sqrt(t_avg / span) from the
@@ -309,9 +309,12 @@ def extension(path, attrs, run_name, span):
     return Job("c", "run", p, run_name(p), (os.path.basename(path),))
 
 
-def extension_cost(job):
-    """Core-seconds one t0 of the chute ``job`` costs at the unloaded rate (lib.study.cost)."""
-    return cost.job_cost(params.defaults(dict(job.params, tEnd=1.0)))[2]
+def extension_costs(points, run_name):
+    """(n,) core-seconds one t0 of each point's extension costs at the unloaded rate
+    (lib.study.cost.job_cost of its job): ``points`` [(path, attrs)] of steady chute results."""
+    return np.array([cost.job_cost(params.defaults(dict(
+        extension(path, attrs, run_name, EXTEND_STEP).params, tEnd=1.0)))[2]
+        for path, attrs in points])
 
 
 def extensions(points, measured, run_name, stop=None, extended=()):
@@ -327,9 +330,8 @@ def extensions(points, measured, run_name, stop=None, extended=()):
     is then averaged over at most its ``tEnd``."""
     if not points:
         return []
-    probes = [extension(path, attrs, run_name, EXTEND_STEP) for path, attrs in points]
     spans = extension_spans(measured, [averaged(a) for _, a in points],
-                            [extension_cost(j) for j in probes])
+                            extension_costs(points, run_name))
     jobs = [extension(path, attrs, run_name, span)
             for (path, attrs), span in zip(points, spans)
             if span > 0 and os.path.basename(path) not in extended]

@@ -226,9 +226,7 @@ def extension_designs(cat, run_name):
         if not any(e.role in ("extension", "below") for e in es):
             continue
         t_avg = np.array([frictionmethods.averaged(e.attrs) for e in own])
-        probes = [frictionmethods.extension(e.path, e.attrs, run_name, frictionmethods.EXTEND_STEP)
-                  for e in own]
-        unit = np.array([frictionmethods.extension_cost(j) for j in probes])
+        unit = frictionmethods.extension_costs([(e.path, e.attrs) for e in own], run_name)
         out.append(dict(
             key=key, thetas=np.array([e.theta for e in own]), t_avg=t_avg, cost=unit,
             uniform=frictionmethods.uniform_spans(
