@@ -256,7 +256,7 @@ def study_graph(entries, measure="wall", rate=None, from_deposit=None, below_fir
     run below its start slope (role 'below', lib.study.frictionmethods.below) for a planning
     job after every law run of the mixture (the round that finds the law short), its
     extensions for one after its first run below, a second run below for one after its
-    extensions (analysis/friction_law.target_plan's rounds); each planning job costs
+    extensions (lib.study.laws.target_plan's rounds); each planning job costs
     ROUND_S and is named 'plan: ...'."""
     if measure not in ("wall", "work", "cap"):
         raise ValueError(f"measure must be wall, work or cap, got {measure!r}")

@@ -178,7 +178,8 @@ def below(source, source_params, run_name, steps=1, stop=None):
     I_D = 0. With the law's points at 17-21 deg (I_D from 0.04 to 0.23), phi is extrapolated
     over most of that span; one point at 16 deg (I_D 0.02-0.06, where the mixture still
     flows) was projected to divide the phi and b errors of every short law by 1.5 to 4, at
-    the cost of one law run where :func:`extensions` would cost 1 to 10 runs' worth. Measured
+    the cost of one law run where extensions of every point at one length would have cost 1 to
+    10 runs' worth (:func:`extensions` now gives each point its own, less). Measured
     on the committed laws: it brought six of the eight short laws in (Dr 2 Sr 3/4 at 17 deg, Dr 8
     Sr 1/2 and 1/4, Dr 2, 4 and 6 Sr 1/4); Dr 6 Sr 1/2 and Dr 8 Sr 3/4 gave noisier points
     than projected (slow, fluctuating flows near their stop) and went on to extensions. Where the mixture stops
