@@ -163,3 +163,24 @@ def test_bed_dips_of_equal_disks_and_of_a_drawn_bed():
     assert len(h) == len(bed.d) and 0.75 < h.min() and h.max() < 0.95
     # a small disk sinks deeper into the gaps than a large one rises above its centre line
     assert np.all(bed_dips(bed, 0.5) < bed_dips(bed, 2.0))
+
+
+def test_a_perturbed_copy_keeps_the_grains_and_moves_the_velocities_a_little():
+    rng = np.random.default_rng(3)
+    grains = scene.Grains(pos=rng.random((50, 2)), d=np.ones(50), large=np.zeros(50, bool))
+    start = scene.Start(grains=grains, vel=rng.standard_normal((50, 2)),
+                        omega=rng.standard_normal(50), bed=None, ly=40.0)
+    one, again, two = (scene.perturbed(start, k) for k in (1, 1, 2))
+    assert one.grains is start.grains and one.ly == start.ly
+    rel = np.abs(one.vel / start.vel - 1)
+    assert 0 < rel.max() < 10 * scene.PERTURBATION and rel.mean() > 0.1 * scene.PERTURBATION
+    assert np.array_equal(one.vel, again.vel) and not np.array_equal(one.vel, two.vel)
+    assert not np.array_equal(one.omega, start.omega)
+    with pytest.raises(ValueError, match="k must be a whole number >= 1"):
+        scene.perturbed(start, 0)
+
+
+def test_perturb_needs_a_start_state():
+    with pytest.raises(params.ParamError, match="perturb=2 perturbs a start state: it needs init="):
+        params.validate(params.defaults({"perturb": 2}))
+    assert params.validate(params.defaults({"perturb": 2, "init": "runs/a.h5"}))["perturb"] == 2

@@ -64,3 +64,22 @@ def test_a_complete_result_made_with_other_parameters_is_not_taken_as_done(sourc
     other = run_yade("yade_scripts/chute.py", *args(dict(SOURCE, kn=3e4)), f"out={source}",
                      "resume=1")
     assert other.returncode == 2 and "other parameters" in other.stderr and "'kn'" in other.stderr
+
+
+def test_copies_of_one_start_share_it_and_part_ways(source, tmp_path):
+    # replicas side by side (lib.campaigns.estimate.split_extension): a perturbed copy starts
+    # where the state is, then follows a trajectory of its own; the same copy twice is the same
+    nxt = dict(SOURCE, theta=21, tEnd=2, tAvg=1, sampleEvery=0.05)
+    pos = {}
+    for name, k in (("plain", 0), ("one", 1), ("again", 1), ("two", 2)):
+        out = tmp_path / f"{name}.h5"
+        res = run_yade("yade_scripts/chute.py", *args(nxt), f"init={source}", f"perturb={k}",
+                       f"out={out}")
+        assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
+        assert ("copy 1, velocities perturbed" in res.stdout) == (k == 1)
+        assert h5schema.read_run(out).attrs["perturb"] == k
+        pos[name] = h5schema.read_final(out).grains.pos
+    assert np.array_equal(pos["one"], pos["again"])
+    for a, b in (("plain", "one"), ("one", "two")):
+        d = np.abs(pos[a] - pos[b])
+        assert d.max() > 0 and d.max() < 0.5            # apart, but nowhere near a grain yet

@@ -222,8 +222,12 @@ def main(argv):
         start = None
         if init is not None:        # a schema-1 result starts from its YADE scene
             start = init.value if init.kind == "arrays" else state.start_from_scene(init.value)
+            if p["perturb"]:
+                start = scene.perturbed(start, p["perturb"])
             print(f"chute: starting from the final state of {p['init']} at {init.theta:g} deg "
-                  f"(t restarts at 0)", flush=True)
+                  f"(t restarts at 0" + (f"; copy {p['perturb']}, velocities perturbed by "
+                                         f"{scene.PERTURBATION:g})" if p["perturb"] else ")"),
+                  flush=True)
         cell, meta = build.chute_scene(p, cal, p["verletDist"], [
             PyRunner(command="chute_run.tick()", virtPeriod=p["sampleEvery"], label="sampler")],
             start=start)

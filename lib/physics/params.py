@@ -154,6 +154,10 @@ SPEC: tuple[Param, ...] = (
           "to start near the segregated state", kind=bool),
     Param("init", "", "path", None, None, "start from this complete chute result's final state (same "
           "grains: Dr, Sr, H, L, poly, seed) instead of a random deposit; t restarts at 0", kind=str),
+    Param("perturb", 0, "1", 0, 2**31 - 1, "with init=: 0 starts from the state as it is; k > 0 from a "
+          "copy whose velocities and spins are multiplied by 1 + 1e-6 xi (xi standard normal, the "
+          "Generator seeded k; lib.physics.scene.perturbed): copies of one state that decorrelate, "
+          "replicas side by side", kind=int),
     Param("verletDist", 0.1, "d_s", 0.0, 2.0, "collider sweep distance (bounding-box enlargement)"),
     Param("overlapWarn", 1e-3, "d_s", 0.0, 1.0, "warn when the mean overlap while averaging exceeds this (paper's rigid limit: deformation < 1e-3)",
           lo_open=True),
@@ -304,6 +308,9 @@ def validate(values: dict) -> dict:
         if p[shape] and p["init"]:
             raise ParamError(f"{shape}=1 shapes the random deposit; init={p['init']} starts from a "
                              f"flowing state instead: give one of them")
+    if p["perturb"] and not p["init"]:
+        raise ParamError(f"perturb={p['perturb']} perturbs a start state: it needs init= (a random "
+                         f"deposit is another draw already: change seed)")
     if p["layered"] and p["graded"]:
         raise ParamError("layered=1 and graded=1 are two different starts: give one of them")
     frames_problem = check_every(p["framesEvery"], p["sampleEvery"])

@@ -19,7 +19,7 @@ from lib.physics.params import NU_FLOW
 
 __all__ = ["BED_Y", "Grains", "Bed", "Cell", "grain_counts", "draw_grains", "make_bed",
            "deposit", "graded_fraction", "graded_bands", "Start", "make_cell", "y_top_limit",
-           "profile_edges"]
+           "profile_edges", "PERTURBATION", "perturbed"]
 
 #: y of the bed disks' centres (d_s); y = 0 is the top of a nominal bed disk.
 BED_Y = -0.5
@@ -66,6 +66,25 @@ class Start:
     omega: np.ndarray
     bed: Bed
     ly: float
+
+
+#: relative size of the velocity perturbation of :func:`perturbed`: far above round-off
+#: (1e-16) and far below anything measured; in a dense flow it grows by collisions to the size
+#: of the velocity fluctuations within tens of t0, after which the copies share only their
+#: slow modes (the large grains' positions), which they forget over the correlation time
+PERTURBATION = 1e-6
+
+
+def perturbed(start, k):
+    """A copy of the Start ``start`` whose velocities and spins are multiplied by
+    1 + PERTURBATION xi, xi independent standard normals from numpy's Generator seeded ``k``
+    (k >= 1): the same grains at the same places, a trajectory of its own."""
+    if not (isinstance(k, (int, np.integer)) and k >= 1):
+        raise ValueError(f"perturbed: k must be a whole number >= 1, got {k!r}")
+    rng = np.random.default_rng(int(k))
+    vel = start.vel * (1.0 + PERTURBATION * rng.standard_normal(start.vel.shape))
+    omega = start.omega * (1.0 + PERTURBATION * rng.standard_normal(start.omega.shape))
+    return dataclasses.replace(start, vel=vel, omega=omega)
 
 
 def _mean_square(poly):
