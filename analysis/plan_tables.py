@@ -16,7 +16,8 @@ from lib.physics import params  # noqa: E402
 from lib.campaigns import batch  # noqa: E402
 from lib.study import frictionmethods, laws, startplans  # noqa: E402
 
-__all__ = ["comparisons", "starts_table", "study_estimate_block", "extension_table"]
+__all__ = ["comparisons", "starts_table", "split_comparisons", "split_table",
+           "study_estimate_block", "extension_table"]
 
 
 def comparisons(paper, independent):
@@ -51,6 +52,45 @@ def starts_table(comps):
     target = frictionmethods.TARGET
     lines += ["", f"Within the targets of each other (|Δφ| ≤ {target['phi_err']:g}, |Δb| ≤ "
                   f"{target['b_err']:g}): {len(ok)} of {len(comps)} mixtures."]
+    return "\n".join(lines)
+
+
+def split_comparisons(paper, split):
+    """[lib.study.startplans.SplitComparison] of every mixture of the catalogue ``split``
+    whose extensions (catalogue ``paper``) have parts there."""
+    got = (startplans.compare_split(paper, split, m) for m in split.mixtures())
+    return [c for c in got if c is not None]
+
+
+def split_table(comps):
+    """Markdown: per extension that has parts, its simulated time and work against its parts'
+    (the longest part on its own core, all parts' work), and the parts' mean point against the
+    extension's; then per mixture its law with the extensions and with the parts."""
+    if not comps:
+        return ("No extension has its parts yet (`campaigns/run campaigns/split.table --out "
+                "campaigns/results/split`).")
+    lines = ["| mixture | slope (°) | extension (t0) | parts | longest part (t0) | shorter "
+             "| work of the parts | z of ⟨I_𝒟⟩ | z of ⟨μ*⟩ |", "|---|---|---|---|---|---|---|---|---|"]
+    for c in comps:
+        name = params.mixture_name(*c.mixture)
+        for p in c.points:
+            lines.append(f"| {name} | {p.theta:g} | {p.serial_t0:.0f} | {p.n_parts} | "
+                         f"{p.part_t0:.0f} | {p.serial_t0 / p.part_t0:.2f}x | "
+                         f"{p.works[1] / p.works[0]:.2f}x | {p.z_I_D:+.1f} | {p.z_mu:+.1f} |")
+    lines += ["", "| mixture | law | φ | b | slowest extension or part (t0) |",
+              "|---|---|---|---|---|"]
+    for c in comps:
+        name = params.mixture_name(*c.mixture)
+        for label, plan in (("with the extensions", c.serial), ("with their parts", c.split)):
+            f = plan.fit
+            lines.append(f"| {name} | {label} | {pm(f['phi'], f['phi_err'])} | "
+                         f"{pm(f['b'], f['b_err'])} | {plan.path_t0:.0f} |")
+        lines.append(f"| | difference | z {c.z_phi:+.1f} | z {c.z_b:+.1f} | "
+                     f"{c.serial.path_t0 / c.split.path_t0:.2f}x shorter |")
+    ok = sum(c.within_targets for c in comps)
+    target = frictionmethods.TARGET
+    lines += ["", f"Within the targets of each other (|Δφ| ≤ {target['phi_err']:g}, |Δb| ≤ "
+                  f"{target['b_err']:g}): {ok} of {len(comps)} mixtures."]
     return "\n".join(lines)
 
 

@@ -44,6 +44,8 @@ CELL_RESULTS = os.path.join(ROOT, "campaigns", "results", "cell")
 HEIGHTS_RESULTS = os.path.join(ROOT, "campaigns", "results", "heights")
 #: law points started from the deposit (campaigns/independent.table): the plan with independent starts
 INDEPENDENT_RESULTS = os.path.join(ROOT, "campaigns", "results", "independent")
+#: extensions again as parts side by side (campaigns/split.table)
+SPLIT_RESULTS = os.path.join(ROOT, "campaigns", "results", "split")
 #: the staircases down from the flows of the law across heights (campaigns/stopping.table)
 STOPPING_RESULTS = os.path.join(ROOT, "campaigns", "results", "stopping")
 THETA = sections.THETA        #: deg, the slope of the profiles and Figs. 2b, 3a
@@ -83,11 +85,11 @@ def _sizes(cat, folder):
 
 
 def blocks(dirs, cell=CELL_RESULTS, heights=HEIGHTS_RESULTS, figure_data=None, csv_tables=None,
-           independent=INDEPENDENT_RESULTS, stops=STOPPING_RESULTS):
+           independent=INDEPENDENT_RESULTS, stops=STOPPING_RESULTS, split=SPLIT_RESULTS):
     """{(file, block name): markdown} of every generated block, from the results folders
     ``dirs``, the folder of runs in a longer cell ``cell``, that of the law across heights
-    ``heights``, that of the law points from the deposit ``independent`` and that of the
-    stopping staircases ``stops`` (if they exist), each folder read once into the study's catalogue
+    ``heights``, that of the law points from the deposit ``independent``, that of the
+    stopping staircases ``stops`` and that of the split extensions ``split`` (if they exist), each folder read once into the study's catalogue
     (lib.study.catalogue) that every table takes. ``figure_data``, a dict if given, gets what
     the figures made beside the blocks need: the catalogue of ``dirs`` ('catalogue') and the
     points of the law across heights ('locality'). ``csv_tables``, a dict if given, gets
@@ -99,6 +101,7 @@ def blocks(dirs, cell=CELL_RESULTS, heights=HEIGHTS_RESULTS, figure_data=None, c
     ind_cat = (catalogue.read(independent) if os.path.isdir(independent)
                else catalogue.Catalogue([]))
     stop_cat = catalogue.read(stops) if os.path.isdir(stops) else catalogue.Catalogue([])
+    split_cat = catalogue.read(split) if os.path.isdir(split) else catalogue.Catalogue([])
     starts = plan_tables.comparisons(cats[0], ind_cat)
     runs, cell_runs, height_runs = cat.runs(), cell_cat.runs(), height_cat.runs()
     height_keys = {e.mixture for e in height_runs}
@@ -112,7 +115,8 @@ def blocks(dirs, cell=CELL_RESULTS, heights=HEIGHTS_RESULTS, figure_data=None, c
     steady = paper_figures.steady_runs(cat, THETA)
     folders = ([(dirs[0], cats[0])] + ([(cell, cell_cat)] if cell_runs else [])
                + ([(heights, height_cat)] if height_runs else [])
-               + ([(stops, stop_cat)] if stop_cat.runs() else []))
+               + ([(stops, stop_cat)] if stop_cat.runs() else [])
+               + ([(split, split_cat)] if split_cat.runs() else []))
     halves = sections.halves(runs)
     csvs = {"few_large.csv": halves[0], "balance.csv": consistent.balances(height_runs),
             "widths.csv": consistent.widths(height_runs)}
@@ -147,6 +151,8 @@ def blocks(dirs, cell=CELL_RESULTS, heights=HEIGHTS_RESULTS, figure_data=None, c
         (CLUSTER, "paper-estimate"): estimate_block(),
         (CLUSTER, "study-estimate"): plan_tables.study_estimate_block(cats[0], starts, dirs[0]),
         (CLUSTER, "independent-starts"): plan_tables.starts_table(starts),
+        (CLUSTER, "split-extensions"): plan_tables.split_table(
+            plan_tables.split_comparisons(cats[0], split_cat)),
         (CLUSTER, "extension-designs"): plan_tables.extension_table(cats[0]),
         (BENCHMARK, "replicas"): replica_tables.replica_table(runs),
         (BENCHMARK, "replica-diagnostics"): replica_tables.replica_diagnostics(runs),

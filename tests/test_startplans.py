@@ -1,5 +1,6 @@
 """lib.study.startplans: the chain against independent starts, on synthetic results."""
 import dataclasses
+import math
 import types
 
 import pytest
@@ -95,3 +96,45 @@ def test_the_study_estimate_with_independent_starts_drops_the_wait_for_the_row()
     # the run below still waits for the row and a planning job after the laws (1.5 x 700)
     assert ind["critical"] == pytest.approx(1.5 * 700.0 + estimate.ROUND_S + 600.0)
     assert ind["core_h"] == pytest.approx(chain["core_h"] + 0.5 * (500 + 700) / 3600)
+
+
+def _split_catalogues():
+    """A law (17, 19, 21 deg) whose 19 and 21 deg points were extended, and the two parts of
+    each extension from the same state."""
+    row = _entry("p17", 17.0, "profile", t=1500.0, work=900.0)
+    pts = [_entry(f"c{th:g}", th, "law", start="p17.h5", init="p17.h5") for th in (19.0, 21.0)]
+    ext = [_entry(f"x{th:g}", th, "extension", start=f"c{th:g}.h5", init=f"c{th:g}.h5",
+                  t=t, work=w) for th, t, w in ((19.0, 900.0, 300.0), (21.0, 600.0, 200.0))]
+    parts = [_entry(f"x{th:g}p{k}", th, "extension", start=f"c{th:g}.h5", init=f"c{th:g}.h5",
+                    t=t, work=w) for th, t, w in ((19.0, 540.0, 180.0), (21.0, 410.0, 140.0))
+             for k in (1, 2)]
+    return catalogue.Catalogue([row, *pts, *ext]), catalogue.Catalogue(parts)
+
+
+def _split_points(shift=0.0):
+    """points_of: every point on the law, the parts of the 21 deg extension ``shift`` above it
+    in mu* (errors 0.0005 each)."""
+    def points_of(e):
+        i = I_OF[e.theta]
+        mu = PHI + B * i + (shift if "p" in e.name[1:] and e.theta == 21.0 else 0.0)
+        return [(e.mixture, "c", e.theta, i, 0.0005, mu, 0.0005)]
+    return points_of
+
+
+def test_an_extension_split_into_parts_is_compared_point_by_point_and_law_by_law():
+    paper, split = _split_catalogues()
+    pairs = startplans.split_parts(paper, split, (4, 0.5))
+    assert [(x.name, [p.name for p in ps]) for x, ps in pairs] == [
+        ("x19", ["x19p1", "x19p2"]), ("x21", ["x21p1", "x21p2"])]
+    c = startplans.compare_split(paper, split, (4, 0.5), points_of=_split_points())
+    assert c.serial.names == ("p17", "c19", "c21", "x19", "x21")
+    assert c.split.names == ("p17", "c19", "c21", "x19p1", "x19p2", "x21p1", "x21p2")
+    p19, p21 = c.points
+    assert (p19.serial_t0, p19.part_t0, p19.n_parts, p19.works) == (900.0, 540.0, 2, (300.0, 360.0))
+    assert c.serial.path_t0 == 900.0 and c.split.path_t0 == 540.0     # the slowest of each
+    assert abs(p21.z_mu) < 1e-9 and abs(c.z_b) < 1e-6 and c.within_targets
+    moved = startplans.compare_split(paper, split, (4, 0.5), points_of=_split_points(0.002))
+    # the mean of two parts (error 0.0005/sqrt 2) 0.002 above the extension (0.0005)
+    assert moved.points[1].z_mu == pytest.approx(0.002 / math.hypot(0.0005 / math.sqrt(2), 0.0005))
+    assert moved.z_b > 0 and moved.split.fit["b"] > moved.serial.fit["b"]
+    assert startplans.compare_split(paper, catalogue.Catalogue([]), (4, 0.5)) is None

@@ -1,5 +1,6 @@
 """Two plans for a friction law's first points, compared on measured results: the chain and
-independent starts.
+independent starts; and two ways to average a law's points longer, serial extensions and
+parts side by side.
 
 In the chain (campaigns/paper.table, then campaigns/friction: lib.study.frictionmethods
 .law_run) a mixture's law points at 19 and 21 deg start from its steady state at the reference
@@ -16,6 +17,13 @@ quadrature (which ignores that they share the 17 deg point: the z is, if anythin
 small) and against the study's targets (lib.study.frictionmethods.TARGET). The critical path
 of each plan is counted in simulated time (t0) and in work (core-seconds at the unloaded rate,
 lib.study.cost.work_seconds: on equal cores the wall time of the path).
+
+An extension averages a steady point longer by continuing its flow (lib.study.frictionmethods
+.extension). Split into parts (campaigns/split.table), each part starts from a perturbed copy
+of the same state (chute.py ``perturb``), runs a few correlation times to part ways with the
+others, then averages its share: the same averaging, side by side. :func:`compare_split` fits
+the law both ways (the same points, the extensions or their parts) and compares each
+extension's point with the mean of its parts.
 """
 from __future__ import annotations
 
@@ -27,7 +35,8 @@ import numpy as np
 from lib.physics import params
 from lib.study import frictionmethods, laws
 
-__all__ = ["Plan", "Comparison", "first_round", "independent_points", "compare", "work_factor"]
+__all__ = ["Plan", "Comparison", "first_round", "independent_points", "compare", "work_factor",
+           "SplitPoint", "SplitComparison", "split_parts", "compare_split"]
 
 #: the role of a law point (lib.physics.params.ROLES), whatever its start
 LAW_ROLE = "law"
@@ -144,3 +153,105 @@ def work_factor(comparisons):
             if th in chain and chain[th] > 0:
                 ratios.append(w / chain[th])
     return float(np.median(ratios)) if ratios else math.nan
+
+
+@dataclasses.dataclass(frozen=True)
+class SplitPoint:
+    """One extension and its parts: slope ``theta`` (deg); ``serial_t0``, the extension's
+    simulated time, and ``part_t0``, its longest part's (t0: each one's wall time on its own
+    core); ``works`` (extension, parts in all), core-s; ``n_parts``; ``z_I_D``, ``z_mu``: the
+    parts' error-weighted mean less the extension's, in both errors in quadrature."""
+
+    theta: float
+    serial_t0: float
+    part_t0: float
+    works: tuple
+    n_parts: int
+    z_I_D: float
+    z_mu: float
+
+
+@dataclasses.dataclass(frozen=True)
+class SplitComparison:
+    """A mixture's law with its extensions (``serial``) and with their parts instead
+    (``split``), each a :class:`Plan` whose path is the slowest extension or part; ``points``
+    the :class:`SplitPoint` s; ``z_phi``, ``z_b`` and ``within_targets`` as in
+    :class:`Comparison`."""
+
+    mixture: tuple
+    serial: Plan
+    split: Plan
+    points: tuple
+    z_phi: float
+    z_b: float
+    within_targets: bool
+
+
+def split_parts(paper, split, mixture):
+    """[(extension, [its parts])] of ``mixture``: each extension of the catalogue ``paper``
+    (role 'extension') with the runs of the catalogue ``split`` that start from the same state
+    at the same slope; extensions without parts left out."""
+    key = params.mixture_key(*mixture)
+    parts = [e for e in split.of_mixture(key) if e.kind == "run" and e.steady]
+    out = []
+    for x in paper.of_mixture(key):
+        if x.kind == "run" and x.role == "extension" and x.steady:
+            mine = [e for e in parts if e.start == x.start and abs(e.theta - x.theta) < 1e-6]
+            if mine:
+                out.append((x, mine))
+    return out
+
+
+def _mean(values, errs):
+    w = 1.0 / np.square(errs)
+    return float(np.sum(w * values) / np.sum(w)), float(1.0 / math.sqrt(np.sum(w)))
+
+
+def compare_split(paper, split, mixture, points_of=None):
+    """The :class:`SplitComparison` of ``mixture`` (Dr, Sr): its method-c law from the
+    catalogue ``paper`` (every steady law point: profile row, law runs, runs below, the
+    extensions) against the same law with each extension that has parts in the catalogue
+    ``split`` replaced by them; None without such an extension or if either law is
+    unfittable. ``points_of`` as in :func:`compare`."""
+    points_of = points_of or (lambda e: laws.points([e]))
+    key = params.mixture_key(*mixture)
+    pairs = split_parts(paper, split, key)
+    if not pairs:
+        return None
+    law = [e for e in paper.of_mixture(key) if e.kind == "run" and e.steady
+           and e.role in ("profile", "continued", "law", "law-continued", "below", "extension")
+           and (e.role != "profile" or e.own_start)]
+    extended = {x.name for x, _ in pairs}
+    kept = [e for e in law if e.name not in extended]
+    every_part = [p for _, ps in pairs for p in ps]
+
+    def plan(entries, slow):
+        pts = [p for e in entries for p in points_of(e)]
+        fits = [f for f in laws.fit_groups(pts) if f["kind"] == laws.STEADY]
+        return Plan(fit=fits[0] if fits else None, names=tuple(e.name for e in entries),
+                    path_t0=max(e.t_reached for e in slow), path_work=max(e.work for e in slow),
+                    thetas=tuple(e.theta for e in entries), works=tuple(e.work for e in slow))
+
+    serial = plan(law, [x for x, _ in pairs])
+    parted = plan(kept + every_part, every_part)
+    if serial.fit is None or parted.fit is None:
+        return None
+    points = []
+    for x, ps in pairs:
+        (px,) = points_of(x)
+        pp = np.array([points_of(p)[0][3:] for p in ps], float)  # I_D, its err, mu*, its err
+        z = []
+        for col in (0, 2):
+            m, err = _mean(pp[:, col], pp[:, col + 1])
+            z.append((m - px[3 + col]) / math.hypot(err, px[4 + col]))
+        points.append(SplitPoint(theta=x.theta, serial_t0=x.t_reached,
+                                 part_t0=max(p.t_reached for p in ps),
+                                 works=(x.work, sum(p.work for p in ps)), n_parts=len(ps),
+                                 z_I_D=z[0], z_mu=z[1]))
+    zf = {q: (parted.fit[q] - serial.fit[q]) / math.hypot(parted.fit[q + "_err"],
+                                                          serial.fit[q + "_err"])
+          for q in ("phi", "b")}
+    within = all(abs(parted.fit[q] - serial.fit[q]) <= frictionmethods.TARGET[q + "_err"]
+                 for q in ("phi", "b"))
+    return SplitComparison(mixture=key, serial=serial, split=parted, points=tuple(points),
+                           z_phi=zf["phi"], z_b=zf["b"], within_targets=within)
