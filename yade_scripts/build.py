@@ -62,7 +62,9 @@ def chute_scene(p, cal, verlet_dist, sampler_engines, start=None):
 
     One numpy Generator seeded by ``seed`` draws sizes, bed and deposit (lib.physics.scene). The bed's
     disks are clumped into one non-dynamic body, whose members never collide with each other;
-    grains are tagged by groupMask (yade_scripts.state). Gravity g (sin theta, -cos theta).
+    grains are tagged by groupMask (yade_scripts.state). Gravity g (sin theta, -cos theta). The
+    cell never deforms: homoDeform = 0 drops the mean-field velocity terms that YADE's default
+    (2) adds for every body every step, all zero here (same bits, docs/benchmark.md).
     With ``start`` (a lib.physics.scene.Start) its grains, velocities and bed replace the random draw:
     only the state is taken over, every contact and engine is new (kn, dt, theta of ``p``).
     """
@@ -81,6 +83,7 @@ def chute_scene(p, cal, verlet_dist, sampler_engines, start=None):
     O.reset()
     O.periodic = True
     O.cell.hSize = Matrix3(cell.lx, 0, 0, 0, cell.ly, 0, 0, 0, cell.lz)
+    O.cell.homoDeform = 0
     mat = O.materials[O.materials.append(material(cal, p["mu"]))]
     bed_bodies = [disk((x, scene.BED_Y), d / 2, mat, fixed=True) for x, d in zip(bed.x, bed.d)]
     for b in bed_bodies:
