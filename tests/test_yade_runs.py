@@ -103,8 +103,9 @@ def test_2d_constraint_grain_conservation_and_bed(static_run):
     p = params.validate(params.defaults(STATIC))
     n_s, n_l = scene.grain_counts(p["Dr"], p["Sr"], p["H"], p["L"], p["poly"])
     assert (s["n_small"], s["n_large"]) == (n_s, n_l)
+    # nothing is blocked: in-plane contacts alone keep the disks in the plane, exactly
+    assert s["blocked"] == [""]
     assert s["max_abs_z"] == 0.0 and s["max_abs_vz"] == 0.0 and s["max_abs_omega_xy"] == 0.0
-    assert s["blocked"] == ["zXY"]
     for lo_hi in (s["mass_over_pi_r2"], s["inertia_over_half_m_r2"]):
         np.testing.assert_allclose(lo_hi, 1.0, rtol=1e-12)
     assert s["damping"] == [0.0]

@@ -27,8 +27,11 @@ def disk(center, radius, mat, fixed=False):
     """A sphere that moves as a 2D disk in the xy plane.
 
     Mass and inertia are set to the disk values m = pi r^2 (rho = 1, areal) and I = m r^2 / 2;
-    ``utils.sphere`` would give the 3D values 4/3 pi r^3 and 2/5 m r^2. z translation and x, y
-    rotations are blocked, and the velocity starts at zero.
+    ``utils.sphere`` would give the 3D values 4/3 pi r^3 and 2/5 m r^2. The velocity starts at
+    zero. A grain has no blocked DOF: a sphere at z = 0 whose contacts all lie in that plane gets
+    no z force and no x, y torque, so z, v_z, omega_x, omega_y stay exactly 0 (tested) and every
+    result has the bits it had with 'zXY' blocked (docs/benchmark.md). A fixed disk is
+    non-dynamic, every DOF blocked.
     """
     b = Body()
     b.shape = Sphere(radius=radius, color=(0.8, 0.8, 0.8))
@@ -37,10 +40,9 @@ def disk(center, radius, mat, fixed=False):
     b.state.pos = Vector3(center[0], center[1], 0.0)
     m = math.pi * radius ** 2
     b.state.mass = m
-    b.state.inertia = Vector3(1.0, 1.0, m * radius ** 2 / 2)   # only the z component is used
+    b.state.inertia = Vector3(1.0, 1.0, m * radius ** 2 / 2)   # x, y: their torques are 0
     b.bound = Aabb(color=(0, 1, 0))
-    b.dynamic = not fixed            # first: setting ``dynamic`` resets blockedDOFs
-    b.state.blockedDOFs = "xyzXYZ" if fixed else "zXY"
+    b.dynamic = not fixed            # False blocks every DOF, True none
     return b
 
 
