@@ -27,8 +27,11 @@ def disk(center, radius, mat, fixed=False):
     """A sphere that moves as a 2D disk in the xy plane.
 
     Mass and inertia are set to the disk values m = pi r^2 (rho = 1, areal) and I = m r^2 / 2;
-    ``utils.sphere`` would give the 3D values 4/3 pi r^3 and 2/5 m r^2. z translation and x, y
-    rotations are blocked, and the velocity starts at zero.
+    ``utils.sphere`` would give the 3D values 4/3 pi r^3 and 2/5 m r^2. The velocity starts at
+    zero. A grain has no blocked DOF: a sphere at z = 0 whose contacts all lie in that plane gets
+    no z force and no x, y torque, so z, v_z, omega_x, omega_y stay exactly 0 (tested) and every
+    result has the bits it had with 'zXY' blocked (docs/benchmark.md). A fixed disk is
+    non-dynamic, every DOF blocked.
     """
     b = Body()
     b.shape = Sphere(radius=radius, color=(0.8, 0.8, 0.8))
@@ -37,10 +40,9 @@ def disk(center, radius, mat, fixed=False):
     b.state.pos = Vector3(center[0], center[1], 0.0)
     m = math.pi * radius ** 2
     b.state.mass = m
-    b.state.inertia = Vector3(1.0, 1.0, m * radius ** 2 / 2)   # only the z component is used
+    b.state.inertia = Vector3(1.0, 1.0, m * radius ** 2 / 2)   # x, y: their torques are 0
     b.bound = Aabb(color=(0, 1, 0))
-    b.dynamic = not fixed            # first: setting ``dynamic`` resets blockedDOFs
-    b.state.blockedDOFs = "xyzXYZ" if fixed else "zXY"
+    b.dynamic = not fixed            # False blocks every DOF, True none
     return b
 
 
@@ -62,7 +64,9 @@ def chute_scene(p, cal, verlet_dist, sampler_engines, start=None):
 
     One numpy Generator seeded by ``seed`` draws sizes, bed and deposit (lib.physics.scene). The bed's
     disks are clumped into one non-dynamic body, whose members never collide with each other;
-    grains are tagged by groupMask (yade_scripts.state). Gravity g (sin theta, -cos theta).
+    grains are tagged by groupMask (yade_scripts.state). Gravity g (sin theta, -cos theta). The
+    cell never deforms: homoDeform = 0 drops the mean-field velocity terms that YADE's default
+    (2) adds for every body every step, all zero here (same bits, docs/benchmark.md).
     With ``start`` (a lib.physics.scene.Start) its grains, velocities and bed replace the random draw:
     only the state is taken over, every contact and engine is new (kn, dt, theta of ``p``).
     """
@@ -81,6 +85,7 @@ def chute_scene(p, cal, verlet_dist, sampler_engines, start=None):
     O.reset()
     O.periodic = True
     O.cell.hSize = Matrix3(cell.lx, 0, 0, 0, cell.ly, 0, 0, 0, cell.lz)
+    O.cell.homoDeform = 0
     mat = O.materials[O.materials.append(material(cal, p["mu"]))]
     bed_bodies = [disk((x, scene.BED_Y), d / 2, mat, fixed=True) for x, d in zip(bed.x, bed.d)]
     for b in bed_bodies:
