@@ -152,7 +152,7 @@ def _law_points(phi, b, H=20.0, key=(4.0, 0.75)):
 
 
 @pytest.mark.parametrize("phi, verdict", [(0.25, "stops where the law flows"),
-                                          (0.30, "stops where the law stops"),
+                                          (0.30, "flows where the law stops"),
                                           (math.tan(math.radians(15.0)), "at the law's stop")])
 def test_a_stop_is_judged_against_the_arctan_of_its_law(phi, verdict):
     from lib.reports import stoppingslopes

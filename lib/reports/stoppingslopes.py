@@ -28,17 +28,27 @@ def arctan_deg(phi, phi_err=math.nan):
     return Measured(math.degrees(math.atan(phi)), math.degrees(phi_err / (1.0 + phi * phi)))
 
 
+def _z(theta, law):
+    """tan(theta) less the law's phi, in phi's errors."""
+    return (math.tan(math.radians(theta)) - law.phi) / law.phi_err
+
+
 def _verdict(b, law):
+    """The stop of Bracket ``b`` against its ``law`` (lib.physics.locality.Law): where it
+    stops above the law's arctan(phi) by more than Z_ABOVE of phi's errors, the layer stops
+    where the law flows; where it flows that far below, it flows where the law stops; else its
+    stop is the law's."""
     if math.isnan(b.stops):
         return "no stop seen"
     if not b.consistent:
-        return "stops above a steady flow"
+        return "stopped where another start flows"
     if law is None:
         return "no law"
-    z = (math.tan(math.radians(b.stops)) - law.phi) / law.phi_err
-    if z > Z_ABOVE:
+    if _z(b.stops, law) > Z_ABOVE:
         return "stops where the law flows"
-    return "stops where the law stops" if z < -Z_ABOVE else "at the law's stop"
+    if _z(b.flows, law) < -Z_ABOVE:
+        return "flows where the law stops"
+    return "at the law's stop"
 
 
 def stopping_slopes(entries, points):
