@@ -69,12 +69,12 @@ def split_table(comps):
     if not comps:
         return ("No extension has its parts yet (`campaigns/run campaigns/split.table --out "
                 "campaigns/results/split`).")
-    lines = ["| mixture | slope (°) | extension (t0) | parts | longest part (t0) | shorter "
+    lines = ["| mixture | slope (°) | extension (t0) | parts (steady) | longest part (t0) | shorter "
              "| work of the parts | z of ⟨I_𝒟⟩ | z of ⟨μ*⟩ |", "|---|---|---|---|---|---|---|---|---|"]
     for c in comps:
         name = params.mixture_name(*c.mixture)
         for p in c.points:
-            lines.append(f"| {name} | {p.theta:g} | {p.serial_t0:.0f} | {p.n_parts} | "
+            lines.append(f"| {name} | {p.theta:g} | {p.serial_t0:.0f} | {p.n_parts} ({p.n_steady}) | "
                          f"{p.part_t0:.0f} | {p.serial_t0 / p.part_t0:.2f}x | "
                          f"{p.works[1] / p.works[0]:.2f}x | {p.z_I_D:+.1f} | {p.z_mu:+.1f} |")
     lines += ["", "| mixture | law | φ | b | slowest extension or part (t0) |",

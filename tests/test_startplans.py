@@ -130,7 +130,8 @@ def test_an_extension_split_into_parts_is_compared_point_by_point_and_law_by_law
     assert c.serial.names == ("p17", "c19", "c21", "x19", "x21")
     assert c.split.names == ("p17", "c19", "c21", "x19p1", "x19p2", "x21p1", "x21p2")
     p19, p21 = c.points
-    assert (p19.serial_t0, p19.part_t0, p19.n_parts, p19.works) == (900.0, 540.0, 2, (300.0, 360.0))
+    assert (p19.serial_t0, p19.part_t0, p19.n_parts, p19.n_steady, p19.works) == (
+        900.0, 540.0, 2, 2, (300.0, 360.0))
     assert c.serial.path_t0 == 900.0 and c.split.path_t0 == 540.0     # the slowest of each
     assert abs(p21.z_mu) < 1e-9 and abs(c.z_b) < 1e-6 and c.within_targets
     moved = startplans.compare_split(paper, split, (4, 0.5), points_of=_split_points(0.002))
@@ -138,3 +139,10 @@ def test_an_extension_split_into_parts_is_compared_point_by_point_and_law_by_law
     assert moved.points[1].z_mu == pytest.approx(0.002 / math.hypot(0.0005 / math.sqrt(2), 0.0005))
     assert moved.z_b > 0 and moved.split.fit["b"] > moved.serial.fit["b"]
     assert startplans.compare_split(paper, catalogue.Catalogue([]), (4, 0.5)) is None
+    # a part that fails its own steadiness test is paid for and gives no point
+    bad = [dataclasses.replace(e, usable="flow 'not steady'") if e.name == "x21p2" else e
+           for e in split]
+    c = startplans.compare_split(paper, catalogue.Catalogue(bad), (4, 0.5),
+                                 points_of=_split_points())
+    assert (c.points[1].n_parts, c.points[1].n_steady, c.points[1].works[1]) == (2, 1, 280.0)
+

@@ -159,14 +159,17 @@ def work_factor(comparisons):
 class SplitPoint:
     """One extension and its parts: slope ``theta`` (deg); ``serial_t0``, the extension's
     simulated time, and ``part_t0``, its longest part's (t0: each one's wall time on its own
-    core); ``works`` (extension, parts in all), core-s; ``n_parts``; ``z_I_D``, ``z_mu``: the
-    parts' error-weighted mean less the extension's, in both errors in quadrature."""
+    core); ``works`` (extension, parts in all), core-s; ``n_parts`` run, ``n_steady`` of them
+    measured steady flows (a part that fails its own steadiness test is paid for, and gives no
+    point); ``z_I_D``, ``z_mu``: the steady parts' error-weighted mean less the extension's, in
+    both errors in quadrature (NaN without a steady part)."""
 
     theta: float
     serial_t0: float
     part_t0: float
     works: tuple
     n_parts: int
+    n_steady: int
     z_I_D: float
     z_mu: float
 
@@ -189,10 +192,10 @@ class SplitComparison:
 
 def split_parts(paper, split, mixture):
     """[(extension, [its parts])] of ``mixture``: each extension of the catalogue ``paper``
-    (role 'extension') with the runs of the catalogue ``split`` that start from the same state
-    at the same slope; extensions without parts left out."""
+    (role 'extension') with the complete runs of the catalogue ``split`` that start from the
+    same state at the same slope, steady or not; extensions without parts left out."""
     key = params.mixture_key(*mixture)
-    parts = [e for e in split.of_mixture(key) if e.kind == "run" and e.steady]
+    parts = [e for e in split.of_mixture(key) if e.kind == "run" and e.status == "complete"]
     out = []
     for x in paper.of_mixture(key):
         if x.kind == "run" and x.role == "extension" and x.steady:
@@ -226,7 +229,7 @@ def compare_split(paper, split, mixture, points_of=None):
     every_part = [p for _, ps in pairs for p in ps]
 
     def plan(entries, slow):
-        pts = [p for e in entries for p in points_of(e)]
+        pts = [p for e in entries if e.steady for p in points_of(e)]
         fits = [f for f in laws.fit_groups(pts) if f["kind"] == laws.STEADY]
         return Plan(fit=fits[0] if fits else None, names=tuple(e.name for e in entries),
                     path_t0=max(e.t_reached for e in slow), path_work=max(e.work for e in slow),
@@ -239,15 +242,17 @@ def compare_split(paper, split, mixture, points_of=None):
     points = []
     for x, ps in pairs:
         (px,) = points_of(x)
-        pp = np.array([points_of(p)[0][3:] for p in ps], float)  # I_D, its err, mu*, its err
-        z = []
-        for col in (0, 2):
-            m, err = _mean(pp[:, col], pp[:, col + 1])
-            z.append((m - px[3 + col]) / math.hypot(err, px[4 + col]))
+        good = [p for p in ps if p.steady]
+        z = [math.nan, math.nan]
+        if good:
+            pp = np.array([points_of(p)[0][3:] for p in good], float)  # I_D, err, mu*, err
+            for k, col in enumerate((0, 2)):
+                m, err = _mean(pp[:, col], pp[:, col + 1])
+                z[k] = (m - px[3 + col]) / math.hypot(err, px[4 + col])
         points.append(SplitPoint(theta=x.theta, serial_t0=x.t_reached,
                                  part_t0=max(p.t_reached for p in ps),
                                  works=(x.work, sum(p.work for p in ps)), n_parts=len(ps),
-                                 z_I_D=z[0], z_mu=z[1]))
+                                 n_steady=len(good), z_I_D=z[0], z_mu=z[1]))
     zf = {q: (parted.fit[q] - serial.fit[q]) / math.hypot(parted.fit[q + "_err"],
                                                           serial.fit[q + "_err"])
           for q in ("phi", "b")}
