@@ -99,7 +99,8 @@ def test_a_flow_slowing_above_the_stop_is_named_and_a_stop_above_a_flow_is_incon
     (b,) = stopping.brackets(es)
     assert b.slowing == (16.0,) and b.theta_stop == (15.0, 17.0)
     (bad,) = stopping.brackets(es + [_entry("b18", 18.0, "stopped", init="p17.h5")])
-    assert not bad.consistent
+    assert not bad.consistent and bad.stopped_higher == (18.0,)
+    assert bad.theta_stop == (15.0, 17.0)       # the bracket under the lowest steady flow
 
 
 def test_a_staircase_step_is_never_a_law_point():

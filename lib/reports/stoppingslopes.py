@@ -38,17 +38,17 @@ def _verdict(b, law):
     stops above the law's arctan(phi) by more than Z_ABOVE of phi's errors, the layer stops
     where the law flows; where it flows that far below, it flows where the law stops; else its
     stop is the law's."""
+    also = (f"; also stopped at {', '.join(f'{t:g}' for t in b.stopped_higher)}° from "
+            f"another start" if b.stopped_higher else "")
     if math.isnan(b.stops):
-        return "no stop seen"
-    if not b.consistent:
-        return "stopped where another start flows"
+        return "no stop seen" + also
     if law is None:
-        return "no law"
+        return "no law" + also
     if _z(b.stops, law) > Z_ABOVE:
-        return "stops where the law flows"
+        return "stops where the law flows" + also
     if _z(b.flows, law) < -Z_ABOVE:
-        return "flows where the law stops"
-    return "at the law's stop"
+        return "flows where the law stops" + also
+    return "at the law's stop" + also
 
 
 def stopping_slopes(entries, points):
@@ -68,7 +68,7 @@ def stopping_slopes(entries, points):
         law = loc.per.get(b.H) or loc.one
         verdict = _verdict(b, law)
         seen += not math.isnan(b.stops)
-        above += verdict == "stops where the law flows"
+        above += verdict.startswith("stops where the law flows")
         rows.append((params.mixture_name(*b.key), b.H, b.L, b.flows,
                      None if math.isnan(b.stops) else b.stops, b.slowing,
                      arctan_deg(law.phi, law.phi_err) if law else None,

@@ -112,9 +112,10 @@ def plan(origin, origin_attrs, directory, read=results.state):
 class Bracket:
     """The stopping slope of one layer: mixture key (Dr, Sr), H and L (d_s); ``flows`` the
     lowest slope (deg) with a steady flow and ``steady_name`` that result; ``stops`` the
-    highest slope at which a run started from a flow came to rest and ``stop_name`` that result
-    (NaN and '' if none did); ``slowing``, slopes between them where a run still flowed at its
-    cap without a steady state."""
+    highest slope under it at which a run started from a flow came to rest and ``stop_name``
+    that result (NaN and '' if none did); ``slowing``, slopes between them where a run still
+    flowed at its cap without a steady state; ``stopped_higher``, slopes at or above
+    ``flows`` where a run from another start stopped (a larger step down, say)."""
 
     key: tuple
     H: float
@@ -124,6 +125,7 @@ class Bracket:
     stops: float
     stop_name: str
     slowing: tuple = ()
+    stopped_higher: tuple = ()
 
     @property
     def theta_stop(self):
@@ -133,8 +135,8 @@ class Bracket:
     @property
     def consistent(self):
         """False when a run stopped at or above a slope where the layer flowed steadily (two
-        starts of one layer that disagree: a metastable flow, or a stop from a slower state)."""
-        return not (self.stops >= self.flows - 1e-6)
+        starts of one layer that disagree: a metastable flow, or a stop after a larger step)."""
+        return not self.stopped_higher
 
 
 def brackets(entries):
@@ -157,6 +159,8 @@ def brackets(entries):
         low = min(flowing, key=lambda e: (e.theta, e.name))
         stopped = [e for e in es if e.attrs.get("init") and e.status == "complete"
                    and e.attrs.get("steady") == "stopped"]
+        higher = tuple(sorted({e.theta for e in stopped if e.theta >= low.theta - 1e-6}))
+        stopped = [e for e in stopped if e.theta < low.theta - 1e-6]
         high = max(stopped, key=lambda e: (e.theta, e.name)) if stopped else None
         stops = high.theta if high else math.nan
         slowing = tuple(sorted({e.theta for e in es if e.status == "complete"
@@ -164,6 +168,6 @@ def brackets(entries):
                                 and (math.isnan(stops) or e.theta > stops)
                                 and e.theta < low.theta}))
         out.append(Bracket(key, H, L, low.theta, low.name, stops,
-                           high.name if high else "", slowing))
+                           high.name if high else "", slowing, higher))
     return out
 
