@@ -2,6 +2,8 @@
 to which, and the fit of their points."""
 import os
 
+import numpy as np
+
 import pytest
 
 from lib.study import frictionmethods as fm
@@ -449,3 +451,14 @@ def test_campaigns_friction_to_targets_adds_a_slope_below_then_extends_the_point
         fm.below(str(src), h5schema.read_attrs(src), lambda p: "x.h5", 0)
     res = friction(src, "--to-targets", "--methods", "abc", "--dry-run")
     assert res.returncode == 2 and "--to-targets extends method c" in res.stderr
+
+
+def test_the_design_reads_a_measurement_at_the_digits_it_carries():
+    from lib.study import frictionmethods as fm
+    assert list(fm.carried([0.123456, 0.31, 2.0], [0.0012, 0.05, float("nan")])) == [0.1235, 0.31, 2.0]
+    # a resumed twin's last digits do not move the design
+    i, ie = np.array([0.04, 0.08, 0.12]), np.array([0.002, 0.002, 0.002])
+    mu, me = 0.27 + 0.9 * i, np.array([0.006, 0.006, 0.006])
+    a = fm.extension_spans((i, ie, mu, me), [600.0] * 3, [1.0] * 3)
+    b = fm.extension_spans((i * (1 + 1e-13), ie, mu, me * (1 - 1e-13)), [600.0] * 3, [1.0] * 3)
+    assert a.sum() > 0 and list(a) == list(b)

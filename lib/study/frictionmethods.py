@@ -273,6 +273,20 @@ def uniform_spans(t_avg, factor):
     return EXTEND_STEP * np.ceil(np.maximum(1.0, factor - 1.0) * t_avg / EXTEND_STEP - 1e-9)
 
 
+def carried(values, errs):
+    """(n,) ``values`` rounded to the precision their standard errors ``errs`` give them: two
+    significant figures of the error (an error itself to two). The extension design picks which
+    points to extend, a choice that flips between near-equal options: decided on the digits a
+    measurement carries, it does not flip between a run and its resumed twin, whose last
+    digits differ (the collider rebuilds its bounds after a checkpoint)."""
+    values, errs = np.asarray(values, float), np.asarray(errs, float)
+    out = values.copy()
+    for k, e in enumerate(errs):
+        if np.isfinite(e) and e > 0:
+            out[k] = round(float(values[k]), 1 - int(math.floor(math.log10(e))))
+    return out
+
+
 def extension_spans(measured, t_avg, cost_per_t0):
     """The extension length (t0, 0: no job) of each point of one law that brings its fit to
     TARGET at the least cost (lib.physics.lawfit.extension_design): ``measured`` (I_D,
@@ -284,7 +298,8 @@ def extension_spans(measured, t_avg, cost_per_t0):
     tau resolved to a sixth of the window), so its errors fall as sqrt(t_avg / span) from the
     point's, and it spans the slow swings a short one would sample a phase of (Dr 8 Sr 1/4 at
     17 deg: v_x fell 6 % over the first 200 t0). Zeros for a law that meets TARGET."""
-    i_d, i_err, mu, mu_err = measured
+    i_d, i_err, mu, mu_err = (carried(v, e) for v, e in
+                              zip(measured, (measured[1], measured[1], measured[3], measured[3])))
     t_avg = np.asarray(t_avg, float)
     return lawfit.extension_design(i_d, i_err, mu, mu_err, t_avg, cost_per_t0,
                                    TARGET["phi_err"], TARGET["b_err"],
