@@ -1039,9 +1039,16 @@ def test_reproduce_slurm_runs_the_whole_study_in_rounds_as_the_local_path(cluste
         assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
     def results_in(d):
         return sorted(f for f in os.listdir(d) if f.endswith(".h5") and not f.startswith("summary"))
-    names = results_in(ref)
-    assert names == results_in(out)
-    assert any(n.endswith("-extended.h5") for n in names)
+    # the same plan, but which points a law's extension design picks follows the points'
+    # values, and a resumed run and every run after it may differ from the local path (below):
+    # the extensions are compared as a set of laws, every other result by name
+    ext = "-extended.h5"
+    assert ([n for n in results_in(ref) if not n.endswith(ext)]
+            == [n for n in results_in(out) if not n.endswith(ext)])
+    laws_extended = [{n.split("-theta")[0] for n in results_in(d) if n.endswith(ext)}
+                     for d in (ref, out)]
+    assert laws_extended[0] == laws_extended[1] and laws_extended[0]
+    names = sorted(set(results_in(ref)) & set(results_in(out)))
     resumed = [n for n in names if "resumed from" in (out / "logs" / (n[:-3] + ".log")).read_text()]
     differ = [n for n in names if same_results(out / n, ref / n)]
     # a resumed run may differ in its last digits, and so then may every run started from it
