@@ -311,8 +311,7 @@ def study_graph(entries, measure="wall", rate=None, from_deposit=None, below_fir
         for e in plan:
             if e.role != "extension":
                 continue
-            summary = (getattr(e.run, "summary", None) or {}) if e.run is not None else {}
-            tau = float(summary.get("tau_vx", math.nan))
+            tau = float((getattr(e.run, "summary", None) or {}).get("tau_vx", math.nan))
             pieces = split_extension(costs.pop(e.name), e.t_reached, tau, split)
             waits = after.pop(e.name)
             names_of = [f"{e.name} [part {i + 1}/{split}]" for i in range(split)]
